@@ -1,0 +1,71 @@
+//! Packaging: writes `target/fmu/<modelIdentifier>.fmu` for every model — modelDescription.xml
+//! generated from the model's variable table, the release library as
+//! `binaries/linux64/<modelIdentifier>.so`, and `documentation/index.html` — and refreshes the
+//! committed copies under `modelDescription/`.
+//!
+//! Usage: aero-fmu-package [--lib PATH] [--out DIR] [--descriptions DIR]
+
+mod documentation;
+
+use aero_fmu::model_description::model_description;
+use aero_fmu::models;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use zip::write::SimpleFileOptions;
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("aero-fmu-package: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), String> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut lib = root.join("target/release/libaero_fmu.so");
+    let mut out = root.join("target/fmu");
+    let mut descriptions = root.join("modelDescription");
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut value = || args.next().map(PathBuf::from).ok_or(format!("{a} needs a value"));
+        match a.as_str() {
+            "--lib" => lib = value()?,
+            "--out" => out = value()?,
+            "--descriptions" => descriptions = value()?,
+            _ => return Err(format!("unknown argument {a}; usage: aero-fmu-package [--lib PATH] [--out DIR] [--descriptions DIR]")),
+        }
+    }
+    let binary = std::fs::read(&lib).map_err(|e| format!("cannot read the library {}: {e} (build it with `cargo build --release`)", lib.display()))?;
+    std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&descriptions).map_err(|e| e.to_string())?;
+    for info in models::ALL {
+        let xml = model_description(info);
+        let committed = descriptions.join(format!("{}.xml", info.model_identifier));
+        if std::fs::read_to_string(&committed).ok().as_deref() != Some(xml.as_str()) {
+            std::fs::write(&committed, &xml).map_err(|e| e.to_string())?;
+            println!("updated {}", committed.display());
+        }
+        let path = out.join(format!("{}.fmu", info.model_identifier));
+        write_fmu(&path, info.model_identifier, &xml, &binary, &documentation::index_html(info))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn write_fmu(path: &Path, id: &str, xml: &str, binary: &[u8], doc: &str) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let deflate = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let exec = deflate.unix_permissions(0o755);
+    let entries: [(String, &[u8], SimpleFileOptions); 3] = [
+        ("modelDescription.xml".into(), xml.as_bytes(), deflate),
+        (format!("binaries/linux64/{id}.so"), binary, exec),
+        ("documentation/index.html".into(), doc.as_bytes(), deflate),
+    ];
+    for (name, bytes, options) in entries {
+        zip.start_file(name, options).map_err(|e| e.to_string())?;
+        zip.write_all(bytes).map_err(|e| e.to_string())?;
+    }
+    zip.finish().map_err(|e| e.to_string())?;
+    Ok(())
+}

@@ -1,0 +1,154 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{6958bfa4-6970-9ef8-9eca-137e94f02795}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="V">
+      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/V">
+      <BaseUnit s="1" A="1"/>
+    </Unit>
+    <Unit name="1/s">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="1/s2">
+      <BaseUnit s="-2"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Initialization, termination, reset and other changes of the instance's state"/>
+    <Category name="logStatusWarning" description="Messages with status fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Messages with status fmi2Discard: a step that could not be completed"/>
+    <Category name="logStatusError" description="Messages with status fmi2Error: illegal calls, bad arguments, invalid parameters"/>
+    <Category name="logStatusFatal" description="Messages with status fmi2Fatal"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="50.0" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="u1" valueReference="0" description="Voltage applied to the main (pitch) motor, q(u1)" causality="input" variability="continuous">
+      <Real unit="V" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="u2" valueReference="1" description="Voltage applied to the tail (yaw) motor, q(u2)" causality="input" variability="continuous">
+      <Real unit="V" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pitch" valueReference="2" description="Pitch angle x1 = ϑ (eq. 1); start value is ϑ(0)" causality="output" variability="continuous" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="yaw" valueReference="3" description="Yaw angle x2 = ψ (eq. 1); start value is ψ(0)" causality="output" variability="continuous" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pitch_rate" valueReference="4" description="Pitch rate x3 (eq. 1); start value is x3(0)" causality="output" variability="continuous" initial="exact">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="yaw_rate" valueReference="5" description="Yaw rate x4 (eq. 1); start value is x4(0)" causality="output" variability="continuous" initial="exact">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="m" valueReference="6" description="Total mass of the Aero body" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="1.07"/>
+    </ScalarVariable>
+    <ScalarVariable name="g" valueReference="7" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="9.81"/>
+    </ScalarVariable>
+    <ScalarVariable name="l_cm" valueReference="8" description="Distance from the pivot to the centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.0037247776090258197"/>
+    </ScalarVariable>
+    <ScalarVariable name="I_p" valueReference="9" description="Pitch moment of inertia about the centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.02119250630151403"/>
+    </ScalarVariable>
+    <ScalarVariable name="I_y" valueReference="10" description="Yaw moment of inertia" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.0212073514475273"/>
+    </ScalarVariable>
+    <ScalarVariable name="D_Vp" valueReference="11" description="Viscous damping of pitch" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" start="0.006828767166103791"/>
+    </ScalarVariable>
+    <ScalarVariable name="D_Vy" valueReference="12" description="Viscous damping of yaw" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" start="0.009276095523148441"/>
+    </ScalarVariable>
+    <ScalarVariable name="K_pp" valueReference="13" description="Thrust torque gain, main motor on pitch" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/V" start="0.0010730919832448813"/>
+    </ScalarVariable>
+    <ScalarVariable name="K_py" valueReference="14" description="Cross thrust torque gain, tail motor on pitch" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/V" start="0.0010730919832448813"/>
+    </ScalarVariable>
+    <ScalarVariable name="K_yp" valueReference="15" description="Cross thrust torque gain, main motor on yaw" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/V" start="0.0013678741683655108"/>
+    </ScalarVariable>
+    <ScalarVariable name="K_yy" valueReference="16" description="Thrust torque gain, tail motor on yaw" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/V" start="0.0017177954672497112"/>
+    </ScalarVariable>
+    <ScalarVariable name="phi2_printed" valueReference="17" description="false: Coriolis term x3*x4 of the Euler-Lagrange derivation in phi2 (eq. 4); true: the paper's printed x2*x4" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver_tolerance" valueReference="18" description="Relative tolerance of the internal Dormand-Prince integrator (absolute: 1e-3 of it)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1e-10"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta1_1" valueReference="19" description="θ1,1 = D_Vp/(I_p + m l_cm²), eq. (5)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="1/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta1_2" valueReference="20" description="θ1,2 = m g l_cm/(I_p + m l_cm²), eq. (5)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="1/s2"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta1_3" valueReference="21" description="θ1,3 = m l_cm²/(I_p + m l_cm²), eq. (5)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="theta2_1" valueReference="22" description="θ2,1 = D_Vy/I_y, eq. (5)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="1/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta2_2" valueReference="23" description="θ2,2 = 2 m l_cm²/I_y, eq. (5)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="beta11" valueReference="24" description="β1,1 = K_pp/(I_p + m l_cm²), eq. (6)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="beta12" valueReference="25" description="β1,2 = K_py/(I_p + m l_cm²), eq. (6)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="beta21" valueReference="26" description="β2,1 = K_yp/I_y, eq. (7)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="beta22" valueReference="27" description="β2,2 = K_yy/I_y, eq. (7)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="3" dependencies=""/>
+      <Unknown index="4" dependencies=""/>
+      <Unknown index="5" dependencies=""/>
+      <Unknown index="6" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

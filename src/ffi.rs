@@ -1,0 +1,440 @@
+//! The `extern "C"` skin: every FMI 2.0 function, with the standard's C types. Each function
+//! only converts its arguments, catches panics, and calls the safe core in `instance.rs`.
+
+use crate::instance::{Instance, allowed};
+use crate::logger::{Logger, LoggerFn};
+use crate::model_description::guid;
+use crate::models;
+use crate::status::{self, Status};
+use crate::variables::{Type, ValueReference};
+use std::ffi::{CStr, c_char, c_int, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+pub type Component = *mut c_void;
+pub type FmuState = *mut c_void;
+pub type Real = f64;
+pub type Integer = c_int;
+pub type Boolean = c_int;
+
+/// `fmi2CallbackFunctions`; the memory functions are never used.
+#[repr(C)]
+pub struct CallbackFunctions {
+    pub logger: Option<LoggerFn>,
+    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    pub component_environment: *mut c_void,
+}
+
+fn code(s: Status) -> c_int {
+    s as c_int
+}
+
+fn outcome(r: Result<Status, Status>) -> c_int {
+    code(r.unwrap_or_else(|s| s))
+}
+
+/// Run `f` on the instance behind `c`, with panics caught. NULL or foreign pointers give
+/// fmi2Error (there is no logger to tell).
+fn with(c: Component, function: &'static str, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
+    // SAFETY: the importer passes what fmi2Instantiate returned (or NULL); see from_ptr.
+    let Some(inst) = (unsafe { Instance::from_ptr(c) }) else {
+        return code(Status::Error);
+    };
+    match catch_unwind(AssertUnwindSafe(|| f(inst))) {
+        Ok(status) => status,
+        Err(_) => match unsafe { Instance::from_ptr(c) } {
+            Some(inst) => code(inst.poison(function)),
+            None => code(Status::Error),
+        },
+    }
+}
+
+/// A slice from a C array; `n == 0` needs no pointer.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: the caller passes an array of n elements, as the standard requires.
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
+    }
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: as for `slice`.
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+    }
+}
+
+unsafe fn text<'a>(p: *const c_char) -> Option<&'a str> {
+    if p.is_null() { None } else { unsafe { CStr::from_ptr(p) }.to_str().ok() }
+}
+
+fn null_argument(inst: &Instance, function: &str, what: &str) -> c_int {
+    code(inst.fail(function, Status::Error, &format!("{what} is NULL")))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Inquire platform and version; logging
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetDebugLogging(c: Component, on: Boolean, n: usize, categories: *const *const c_char) -> c_int {
+    const F: &str = "fmi2SetDebugLogging";
+    with(c, F, |inst| {
+        let Some(ptrs) = (unsafe { slice(categories, n) }) else { return null_argument(inst, F, "categories") };
+        let mut names: [&str; 16] = [""; 16];
+        if ptrs.len() > names.len() {
+            return code(inst.fail(F, Status::Error, &format!("{} categories given; there are only {}", ptrs.len(), crate::logger::CATEGORIES.len())));
+        }
+        for (slot, &p) in names.iter_mut().zip(ptrs) {
+            match unsafe { text(p) } {
+                Some(s) => *slot = s,
+                None => return null_argument(inst, F, "a category name"),
+            }
+        }
+        outcome(inst.set_debug_logging(on != 0, &names[..ptrs.len()]))
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Creation and destruction
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instance_name: *const c_char,
+    fmu_type: c_int,
+    fmu_guid: *const c_char,
+    _resource_location: *const c_char,
+    functions: *const CallbackFunctions,
+    _visible: Boolean,
+    logging_on: Boolean,
+) -> Component {
+    let result = catch_unwind(|| {
+        // SAFETY: a non-NULL callbacks pointer points to the importer's struct.
+        let (callback, env) = match unsafe { functions.as_ref() } {
+            Some(f) => (f.logger, f.component_environment),
+            None => (None, std::ptr::null_mut()),
+        };
+        let name = unsafe { text(instance_name) };
+        let logger = Logger::new(callback, env, name.unwrap_or(""), logging_on != 0);
+        let refuse = |msg: &str| {
+            logger.log(Status::Error, &format!("fmi2Instantiate: {msg}"));
+            std::ptr::null_mut()
+        };
+        let Some(name) = name.filter(|n| !n.is_empty()) else { return refuse("instanceName is NULL or empty") };
+        let _ = name;
+        let Some(guid_given) = (unsafe { text(fmu_guid) }) else { return refuse("fmuGUID is NULL") };
+        let Some(info) = models::ALL.iter().copied().find(|m| guid(m) == guid_given) else {
+            return refuse(&format!("unknown fmuGUID {guid_given}: this binary serves {}",
+                models::ALL.iter().map(|m| format!("{} {}", m.model_identifier, guid(m))).collect::<Vec<_>>().join(", ")));
+        };
+        match fmu_type {
+            status::CO_SIMULATION => {}
+            status::MODEL_EXCHANGE => return refuse("Model Exchange is not provided by this FMU"),
+            other => return refuse(&format!("fmuType {other} is not a valid fmi2Type")),
+        }
+        Box::into_raw(Instance::new(info, logger, logging_on != 0)) as Component
+    });
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2FreeInstance(c: Component) {
+    let _ = catch_unwind(|| {
+        // SAFETY: see Instance::from_ptr; after retire the pointer is refused if used again.
+        if let Some(inst) = unsafe { Instance::from_ptr(c) } {
+            if inst.check("fmi2FreeInstance", allowed::ANY).is_ok() {
+                inst.retire();
+                drop(unsafe { Box::from_raw(c as *mut Instance) });
+            }
+        }
+    });
+}
+
+// ---------------------------------------------------------------------------------------------
+// Initialization, termination, reset
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetupExperiment(c: Component, _tolerance_defined: Boolean, _tolerance: Real, start: Real, stop_defined: Boolean, stop: Real) -> c_int {
+    with(c, "fmi2SetupExperiment", |inst| outcome(inst.setup_experiment(start, (stop_defined != 0).then_some(stop))))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2EnterInitializationMode(c: Component) -> c_int {
+    with(c, "fmi2EnterInitializationMode", |inst| outcome(inst.enter_initialization()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2ExitInitializationMode(c: Component) -> c_int {
+    with(c, "fmi2ExitInitializationMode", |inst| outcome(inst.exit_initialization()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2Terminate(c: Component) -> c_int {
+    with(c, "fmi2Terminate", |inst| outcome(inst.terminate()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2Reset(c: Component) -> c_int {
+    with(c, "fmi2Reset", |inst| outcome(inst.reset()))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Getting and setting values
+
+/// Shared by the typed getters: validate the arrays, read as f64, convert each element.
+unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, out: *mut T, conv: fn(f64) -> T) -> c_int {
+    with(c, function, |inst| {
+        let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
+        let Some(out) = (unsafe { slice_mut(out, n) }) else { return null_argument(inst, function, "value") };
+        // Read in chunks into a stack buffer: no heap allocation on this path.
+        let mut buf = [0.0f64; 64];
+        for (vrs, out) in vrs.chunks(buf.len()).zip(out.chunks_mut(buf.len())) {
+            if let Err(s) = inst.get(function, ty, vrs, &mut buf[..vrs.len()]) {
+                return code(s);
+            }
+            for (o, &x) in out.iter_mut().zip(&buf) {
+                *o = conv(x);
+            }
+        }
+        code(Status::Ok)
+    })
+}
+
+/// Shared by the typed setters. Calls with more than 64 values are checked and written in
+/// chunks of 64; a refused chunk leaves the earlier chunks written.
+unsafe fn set_values<T: Copy>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, values: *const T, conv: fn(T) -> f64) -> c_int {
+    with(c, function, |inst| {
+        let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
+        let Some(values) = (unsafe { slice(values, n) }) else { return null_argument(inst, function, "value") };
+        let mut buf = [0.0f64; 64];
+        for (vrs, values) in vrs.chunks(buf.len()).zip(values.chunks(buf.len())) {
+            for (b, &v) in buf.iter_mut().zip(values) {
+                *b = conv(v);
+            }
+            if let Err(s) = inst.set(function, ty, vrs, &buf[..vrs.len()]) {
+                return code(s);
+            }
+        }
+        code(Status::Ok)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetReal(c: Component, vr: *const ValueReference, n: usize, value: *mut Real) -> c_int {
+    unsafe { get_values(c, "fmi2GetReal", Type::Real, vr, n, value, |x| x) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetBoolean(c: Component, vr: *const ValueReference, n: usize, value: *mut Boolean) -> c_int {
+    unsafe { get_values(c, "fmi2GetBoolean", Type::Boolean, vr, n, value, |x| (x != 0.0) as Boolean) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetReal(c: Component, vr: *const ValueReference, n: usize, value: *const Real) -> c_int {
+    unsafe { set_values(c, "fmi2SetReal", Type::Real, vr, n, value, |x| x) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetBoolean(c: Component, vr: *const ValueReference, n: usize, value: *const Boolean) -> c_int {
+    unsafe { set_values(c, "fmi2SetBoolean", Type::Boolean, vr, n, value, |x| if x != 0 { 1.0 } else { 0.0 }) }
+}
+
+/// The models have no Integer or String variables: any value reference is unknown.
+fn no_variables_of_type(c: Component, function: &'static str, vr: *const ValueReference, n: usize, mask: u32) -> c_int {
+    with(c, function, |inst| {
+        if let Err(s) = inst.check(function, mask) {
+            return code(s);
+        }
+        match unsafe { slice(vr, n) } {
+            None => null_argument(inst, function, "vr"),
+            Some([]) => code(Status::Ok),
+            Some([first, ..]) => code(inst.fail(function, Status::Error, &format!("unknown value reference {first}: this model has no variables of this type"))),
+        }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetInteger(c: Component, vr: *const ValueReference, n: usize, _value: *mut Integer) -> c_int {
+    no_variables_of_type(c, "fmi2GetInteger", vr, n, allowed::GET)
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetString(c: Component, vr: *const ValueReference, n: usize, _value: *mut *const c_char) -> c_int {
+    no_variables_of_type(c, "fmi2GetString", vr, n, allowed::GET)
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetInteger(c: Component, vr: *const ValueReference, n: usize, _value: *const Integer) -> c_int {
+    no_variables_of_type(c, "fmi2SetInteger", vr, n, allowed::SET)
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetString(c: Component, vr: *const ValueReference, n: usize, _value: *const *const c_char) -> c_int {
+    no_variables_of_type(c, "fmi2SetString", vr, n, allowed::SET)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Functions whose capability flag is false: exported, so loaders find them, and refused.
+
+fn not_provided(c: Component, function: &'static str, what: &str) -> c_int {
+    with(c, function, |inst| code(inst.fail(function, Status::Error, &format!("not provided: {what}"))))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetFMUstate(c: Component, _state: *mut FmuState) -> c_int {
+    not_provided(c, "fmi2GetFMUstate", "canGetAndSetFMUstate is false")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetFMUstate(c: Component, _state: FmuState) -> c_int {
+    not_provided(c, "fmi2SetFMUstate", "canGetAndSetFMUstate is false")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) -> c_int {
+    // Freeing nothing is always fine; there is never a state to free.
+    if state.is_null() || unsafe { (*state).is_null() } {
+        return with(c, "fmi2FreeFMUstate", |_| code(Status::Ok));
+    }
+    not_provided(c, "fmi2FreeFMUstate", "canGetAndSetFMUstate is false")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SerializedFMUstateSize(c: Component, _state: FmuState, _size: *mut usize) -> c_int {
+    not_provided(c, "fmi2SerializedFMUstateSize", "canSerializeFMUstate is false")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SerializeFMUstate(c: Component, _state: FmuState, _bytes: *mut c_char, _size: usize) -> c_int {
+    not_provided(c, "fmi2SerializeFMUstate", "canSerializeFMUstate is false")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2DeSerializeFMUstate(c: Component, _bytes: *const c_char, _size: usize, _state: *mut FmuState) -> c_int {
+    not_provided(c, "fmi2DeSerializeFMUstate", "canSerializeFMUstate is false")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetDirectionalDerivative(c: Component, _unknown: *const ValueReference, _nu: usize, _known: *const ValueReference, _nk: usize, _dv_known: *const Real, _dv_unknown: *mut Real) -> c_int {
+    not_provided(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetRealInputDerivatives(c: Component, _vr: *const ValueReference, _n: usize, _order: *const Integer, _value: *const Real) -> c_int {
+    not_provided(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetRealOutputDerivatives(c: Component, _vr: *const ValueReference, _n: usize, _order: *const Integer, _value: *mut Real) -> c_int {
+    not_provided(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0")
+}
+
+// ---------------------------------------------------------------------------------------------
+// Co-Simulation
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2DoStep(c: Component, t: Real, h: Real, _no_set_prior: Boolean) -> c_int {
+    with(c, "fmi2DoStep", |inst| outcome(inst.do_step(t, h)))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2CancelStep(c: Component) -> c_int {
+    with(c, "fmi2CancelStep", |inst| match inst.check("fmi2CancelStep", allowed::NEVER) {
+        Err(s) => code(s),
+        Ok(()) => code(Status::Ok),
+    })
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetStatus(c: Component, kind: c_int, _value: *mut c_int) -> c_int {
+    with(c, "fmi2GetStatus", |inst| code(inst.other_status("fmi2GetStatus", kind)))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mut Real) -> c_int {
+    const F: &str = "fmi2GetRealStatus";
+    with(c, F, |inst| {
+        if value.is_null() {
+            return null_argument(inst, F, "value");
+        }
+        match inst.real_status(kind) {
+            Ok(t) => {
+                unsafe { *value = t };
+                code(Status::Ok)
+            }
+            Err(s) => code(s),
+        }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetIntegerStatus(c: Component, kind: c_int, _value: *mut Integer) -> c_int {
+    with(c, "fmi2GetIntegerStatus", |inst| code(inst.other_status("fmi2GetIntegerStatus", kind)))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, value: *mut Boolean) -> c_int {
+    const F: &str = "fmi2GetBooleanStatus";
+    with(c, F, |inst| {
+        if value.is_null() {
+            return null_argument(inst, F, "value");
+        }
+        match inst.boolean_status(kind) {
+            Ok(b) => {
+                unsafe { *value = b as Boolean };
+                code(Status::Ok)
+            }
+            Err(s) => code(s),
+        }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetStringStatus(c: Component, kind: c_int, _value: *mut *const c_char) -> c_int {
+    with(c, "fmi2GetStringStatus", |inst| code(inst.other_status("fmi2GetStringStatus", kind)))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Model Exchange: not declared in the modelDescription yet (fmi2Instantiate refuses the type),
+// but exported so that loaders resolving every fmi2 symbol succeed.
+
+macro_rules! model_exchange_only {
+    ($($name:ident($($arg:ident: $ty:ty),*);)*) => {$(
+        #[unsafe(no_mangle)]
+        pub extern "C" fn $name(c: Component $(, $arg: $ty)*) -> c_int {
+            $(let _ = $arg;)*
+            not_provided(c, stringify!($name), "this FMU provides Co-Simulation only")
+        }
+    )*};
+}
+
+model_exchange_only! {
+    fmi2EnterEventMode();
+    fmi2NewDiscreteStates(info: *mut c_void);
+    fmi2EnterContinuousTimeMode();
+    fmi2CompletedIntegratorStep(no_set_prior: Boolean, enter_event_mode: *mut Boolean, terminate: *mut Boolean);
+    fmi2SetTime(time: Real);
+    fmi2SetContinuousStates(x: *const Real, nx: usize);
+    fmi2GetDerivatives(dx: *mut Real, nx: usize);
+    fmi2GetEventIndicators(z: *mut Real, nz: usize);
+    fmi2GetContinuousStates(x: *mut Real, nx: usize);
+    fmi2GetNominalsOfContinuousStates(x: *mut Real, nx: usize);
+}

@@ -1,0 +1,343 @@
+//! One FMU instance: the FMI 2.0 state machine, argument checks, and the link between the
+//! generic get/set/step calls and a model's equations. Everything here is safe Rust; the
+//! `extern "C"` skin in `ffi.rs` only converts arguments.
+
+use crate::logger::Logger;
+use crate::model::{Model, ModelInfo};
+use crate::status::Status;
+use crate::variables::{Causality, SetPhase, Type, ValueReference, Variable};
+
+/// States of the Co-Simulation state machine (FMI 2.0 §4.2.4). `StepInProgress` and
+/// `StepCanceled` cannot occur: steps are synchronous.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum State {
+    Instantiated = 1 << 0,
+    InitializationMode = 1 << 1,
+    StepComplete = 1 << 2,
+    StepFailed = 1 << 3,
+    Terminated = 1 << 4,
+    Error = 1 << 5,
+}
+
+impl State {
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Instantiated => "Instantiated",
+            State::InitializationMode => "InitializationMode",
+            State::StepComplete => "StepComplete",
+            State::StepFailed => "StepFailed",
+            State::Terminated => "Terminated",
+            State::Error => "Error",
+        }
+    }
+}
+
+/// Sets of states in which a function may be called.
+pub mod allowed {
+    use super::State::*;
+    const fn m(states: &[super::State]) -> u32 {
+        let mut bits = 0;
+        let mut i = 0;
+        while i < states.len() {
+            bits |= states[i] as u32;
+            i += 1;
+        }
+        bits
+    }
+    pub const ANY: u32 = m(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const SETUP: u32 = m(&[Instantiated]);
+    pub const EXIT_INIT: u32 = m(&[InitializationMode]);
+    pub const TERMINATE: u32 = m(&[StepComplete, StepFailed]);
+    pub const GET: u32 = m(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
+    pub const DO_STEP: u32 = m(&[StepComplete]);
+    pub const STATUS: u32 = m(&[StepComplete, StepFailed, Terminated]);
+    pub const NEVER: u32 = 0;
+}
+
+/// Guards the FFI layer against pointers that are not (or no longer) instances.
+const MAGIC: u64 = 0x4145_524F_464D_5532; // "AEROFMU2"
+
+#[repr(C)]
+pub struct Instance {
+    magic: u64,
+    pub info: &'static ModelInfo,
+    model: Box<dyn Model>,
+    state: State,
+    time: f64,
+    stop_time: Option<f64>,
+    /// Parameters were written since calculated values were last derived.
+    parameters_dirty: bool,
+    /// Inputs or time changed since the outputs were last computed.
+    outputs_dirty: bool,
+    logging_on: bool,
+    pub logger: Logger,
+}
+
+type Outcome = Result<Status, Status>;
+
+impl Instance {
+    pub fn new(info: &'static ModelInfo, logger: Logger, logging_on: bool) -> Box<Self> {
+        let inst = Box::new(Instance {
+            magic: MAGIC,
+            info,
+            model: (info.new)(),
+            state: State::Instantiated,
+            time: 0.0,
+            stop_time: None,
+            parameters_dirty: true,
+            outputs_dirty: true,
+            logging_on,
+            logger,
+        });
+        inst.logger.log(Status::Ok, &format!("instantiated {}", info.model_identifier));
+        inst
+    }
+
+    /// # Safety
+    /// `ptr` must be NULL or a pointer obtained from `Box::into_raw` on an `Instance` that has
+    /// not been freed. The magic number catches the common misuse of a freed instance.
+    pub unsafe fn from_ptr<'a>(ptr: *mut core::ffi::c_void) -> Option<&'a mut Instance> {
+        let inst = ptr as *mut Instance;
+        if inst.is_null() || !inst.is_aligned() {
+            return None;
+        }
+        // SAFETY: per the contract above.
+        let inst = unsafe { &mut *inst };
+        (inst.magic == MAGIC).then_some(inst)
+    }
+
+    /// Invalidate the magic number so that a later call with a dangling pointer is refused.
+    pub fn retire(&mut self) {
+        self.magic = 0;
+        self.logger.log(Status::Ok, "instance freed");
+    }
+
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn values(&self) -> &[f64] {
+        self.model.values()
+    }
+
+    /// Log `message` with `status` for `function` and return the status.
+    pub fn fail(&self, function: &str, status: Status, message: &str) -> Status {
+        self.logger.log(status, &format!("{function}: {message}"));
+        status
+    }
+
+    /// The state-machine check that opens every function.
+    pub fn check(&self, function: &str, mask: u32) -> Result<(), Status> {
+        if self.state as u32 & mask == 0 {
+            return Err(self.fail(function, Status::Error, &format!("not allowed in state {}", self.state.name())));
+        }
+        Ok(())
+    }
+
+    /// Log a panic caught at the boundary; the instance's values may be half-updated, so it
+    /// may only be reset or freed from now on.
+    pub fn poison(&mut self, function: &str) -> Status {
+        self.state = State::Error;
+        self.fail(function, Status::Error, "internal error (panic caught); the instance must be reset or freed")
+    }
+
+    fn variable(&self, function: &str, vr: ValueReference, ty: Type) -> Result<&'static Variable, Status> {
+        match self.info.variable(vr) {
+            Some(v) if v.ty == ty => Ok(v),
+            Some(v) => Err(self.fail(function, Status::Error, &format!("value reference {vr} ({}) is not of type {ty:?}", v.name))),
+            None => Err(self.fail(function, Status::Error, &format!("unknown value reference {vr}"))),
+        }
+    }
+
+    fn refresh(&mut self) {
+        if self.parameters_dirty {
+            self.model.update_parameters();
+            self.parameters_dirty = false;
+        }
+        if self.outputs_dirty {
+            self.model.update_outputs(self.time);
+            self.outputs_dirty = false;
+        }
+    }
+
+    pub fn get(&mut self, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [f64]) -> Outcome {
+        self.check(function, allowed::GET)?;
+        for &vr in vrs {
+            self.variable(function, vr, ty)?;
+        }
+        self.refresh();
+        let values = self.model.values();
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = values[vr as usize];
+        }
+        Ok(Status::Ok)
+    }
+
+    /// Write values after checking every one of them, so that a refused call changes nothing.
+    pub fn set(&mut self, function: &str, ty: Type, vrs: &[ValueReference], values: &[f64]) -> Outcome {
+        self.check(function, allowed::SET)?;
+        let phase = match self.state {
+            State::Instantiated => SetPhase::Instantiated,
+            State::InitializationMode => SetPhase::Initialization,
+            _ => SetPhase::Stepping,
+        };
+        let mut touches_parameters = false;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = self.variable(function, vr, ty)?;
+            if !v.settable(phase) {
+                return Err(self.fail(function, Status::Error, &format!(
+                    "{} ({:?}, {:?}) cannot be set in state {}", v.name, v.causality, v.variability, self.state.name())));
+            }
+            if !x.is_finite() {
+                return Err(self.fail(function, Status::Error, &format!("{} = {x} is not a finite number", v.name)));
+            }
+            touches_parameters |= v.causality == Causality::Parameter;
+        }
+        let store = self.model.values_mut();
+        for (&vr, &x) in vrs.iter().zip(values) {
+            store[vr as usize] = x;
+        }
+        self.parameters_dirty |= touches_parameters;
+        self.outputs_dirty = true;
+        Ok(Status::Ok)
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Outcome {
+        const F: &str = "fmi2SetupExperiment";
+        self.check(F, allowed::SETUP)?;
+        if !start.is_finite() {
+            return Err(self.fail(F, Status::Error, &format!("startTime = {start} is not finite")));
+        }
+        if let Some(stop) = stop {
+            if !(stop >= start) {
+                return Err(self.fail(F, Status::Error, &format!("stopTime = {stop} is before startTime = {start}")));
+            }
+        }
+        self.time = start;
+        self.stop_time = stop;
+        self.outputs_dirty = true;
+        Ok(Status::Ok)
+    }
+
+    pub fn enter_initialization(&mut self) -> Outcome {
+        self.check("fmi2EnterInitializationMode", allowed::SETUP)?;
+        self.state = State::InitializationMode;
+        self.logger.log(Status::Ok, "entered initialization mode");
+        Ok(Status::Ok)
+    }
+
+    pub fn exit_initialization(&mut self) -> Outcome {
+        const F: &str = "fmi2ExitInitializationMode";
+        self.check(F, allowed::EXIT_INIT)?;
+        self.refresh();
+        if let Err(msg) = self.model.validate() {
+            return Err(self.fail(F, Status::Error, &format!("invalid parameters: {msg}")));
+        }
+        self.model.exit_initialization(self.time);
+        self.outputs_dirty = false;
+        self.state = State::StepComplete;
+        self.logger.log(Status::Ok, &format!("initialized at t = {}", self.time));
+        Ok(Status::Ok)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Outcome {
+        const F: &str = "fmi2DoStep";
+        self.check(F, allowed::DO_STEP)?;
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(self.fail(F, Status::Error, &format!("communicationStepSize = {h} must be positive and finite")));
+        }
+        // Communication points accumulate rounding in the master; accept that, not more.
+        let slack = 1e-9 * t.abs().max(h).max(1.0);
+        if !((t - self.time).abs() <= slack) {
+            return Err(self.fail(F, Status::Error, &format!(
+                "currentCommunicationPoint = {t} does not match the instance's time {}", self.time)));
+        }
+        if let Some(stop) = self.stop_time {
+            if t + h > stop + slack {
+                return Err(self.fail(F, Status::Error, &format!("step to {} goes past the stop time {stop}", t + h)));
+            }
+        }
+        self.refresh();
+        match self.model.do_step(t, h) {
+            Ok(()) => {
+                self.time = t + h;
+                self.outputs_dirty = true;
+                Ok(Status::Ok)
+            }
+            Err(failure) => {
+                self.state = State::StepFailed;
+                Err(self.fail(F, Status::Discard, &format!("{}; values are those of t = {}", failure.0, self.time)))
+            }
+        }
+    }
+
+    pub fn terminate(&mut self) -> Outcome {
+        self.check("fmi2Terminate", allowed::TERMINATE)?;
+        self.state = State::Terminated;
+        self.logger.log(Status::Ok, &format!("terminated at t = {}", self.time));
+        Ok(Status::Ok)
+    }
+
+    pub fn reset(&mut self) -> Outcome {
+        self.check("fmi2Reset", allowed::ANY)?;
+        self.model = (self.info.new)();
+        self.state = State::Instantiated;
+        self.time = 0.0;
+        self.stop_time = None;
+        self.parameters_dirty = true;
+        self.outputs_dirty = true;
+        self.logger.set_all(self.logging_on);
+        self.logger.log(Status::Ok, "reset to the freshly instantiated state");
+        Ok(Status::Ok)
+    }
+
+    /// fmi2GetRealStatus
+    pub fn real_status(&self, kind: i32) -> Result<f64, Status> {
+        const F: &str = "fmi2GetRealStatus";
+        self.check(F, allowed::STATUS)?;
+        if kind == crate::status::LAST_SUCCESSFUL_TIME {
+            Ok(self.time)
+        } else {
+            Err(self.fail(F, Status::Discard, &format!("status kind {kind} is not provided")))
+        }
+    }
+
+    /// fmi2GetBooleanStatus: the slave never asks to end the simulation.
+    pub fn boolean_status(&self, kind: i32) -> Result<bool, Status> {
+        const F: &str = "fmi2GetBooleanStatus";
+        self.check(F, allowed::STATUS)?;
+        if kind == crate::status::TERMINATED {
+            Ok(false)
+        } else {
+            Err(self.fail(F, Status::Discard, &format!("status kind {kind} is not provided")))
+        }
+    }
+
+    /// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus: nothing asynchronous happens.
+    pub fn other_status(&self, function: &str, kind: i32) -> Status {
+        if let Err(s) = self.check(function, allowed::STATUS) {
+            return s;
+        }
+        self.fail(function, Status::Discard, &format!("status kind {kind} is not provided (steps are synchronous)"))
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Outcome {
+        const F: &str = "fmi2SetDebugLogging";
+        self.check(F, allowed::ANY)?;
+        if let Some(bad) = categories.iter().find(|c| !crate::logger::CATEGORIES.iter().any(|(n, _)| n == *c)) {
+            return Err(self.fail(F, Status::Error, &format!("unknown log category '{bad}'")));
+        }
+        if categories.is_empty() {
+            self.logger.set_all(on);
+        }
+        for c in categories {
+            self.logger.set_category(c, on);
+        }
+        Ok(Status::Ok)
+    }
+}

@@ -1,0 +1,17 @@
+//! FMI 2.0 Co-Simulation export of the Quanser Aero 2-DOF helicopter and of the quantized
+//! adaptive backstepping controller of the paper in `shared/paper/`.
+//!
+//! Layout: `ffi` is the thin `extern "C"` skin; `instance` the state machine and argument
+//! checks; `model` the trait every model implements; `models::*` the equations; `solver` the
+//! integrator; `variables` and `model_description` the one table per model that drives both
+//! the code and modelDescription.xml.
+
+pub mod ffi;
+pub mod instance;
+pub mod logger;
+pub mod model;
+pub mod model_description;
+pub mod models;
+pub mod solver;
+pub mod status;
+pub mod variables;

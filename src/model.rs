@@ -1,0 +1,55 @@
+//! What a model provides to the FMI layer. The instance owns the state machine, argument checks
+//! and logging; a model only knows its equations and its value array.
+
+use crate::variables::{Variable, ValueReference};
+
+/// Why a step could not be completed. The instance turns it into fmi2Discard and keeps the
+/// values of the last good communication point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepFailure(pub String);
+
+/// Static facts about a model: its identity and its variable table.
+pub struct ModelInfo {
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub variables: &'static [Variable],
+    /// Documentation of the choices made where the paper is ambiguous (HTML fragments).
+    pub documentation: &'static str,
+    pub new: fn() -> Box<dyn Model>,
+}
+
+impl ModelInfo {
+    pub fn variable(&self, vr: ValueReference) -> Option<&'static Variable> {
+        // Tables are dense and ordered by value reference (checked by a unit test).
+        self.variables.get(vr as usize).filter(|v| v.vr == vr)
+    }
+
+    /// A fresh value array holding every start value (0 where there is none).
+    pub fn start_values(&self) -> Vec<f64> {
+        self.variables.iter().map(|v| v.start.unwrap_or(0.0)).collect()
+    }
+}
+
+/// A model's equations over its value array (indexed by value reference).
+pub trait Model: Send {
+    fn info(&self) -> &'static ModelInfo;
+    fn values(&self) -> &[f64];
+    fn values_mut(&mut self) -> &mut [f64];
+
+    /// Check the parameters; the message names the offending one. Called when leaving
+    /// initialization mode.
+    fn validate(&self) -> Result<(), String>;
+
+    /// Recompute calculated parameters and, before initialization ends, the initial values of
+    /// calculated outputs. Called after parameters changed and before they are read.
+    fn update_parameters(&mut self);
+
+    /// Recompute outputs that depend directly on inputs, at the instance's time `t`.
+    fn update_outputs(&mut self, t: f64);
+
+    /// Initialization is over: the model's internal state starts from the current values.
+    fn exit_initialization(&mut self, t: f64);
+
+    /// Advance from `t` to `t + h`. On failure, every value must be as before the call.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
+}

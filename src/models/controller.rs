@@ -1,0 +1,428 @@
+//! `QuantizedAdaptiveController`: adaptive backstepping with uniformly quantized inputs,
+//! eqs. (8)–(27) of the paper, with a box projection, a reference generator and the metrics of
+//! eqs. (45)–(47).
+//!
+//! Co-simulation semantics (sampled data): at a communication point t_k the controller uses the
+//! inputs x(t_k) and the reference r(t_k); its outputs q(u(t_k)) are held over [t_k, t_k + h]
+//! and the estimates and the integrals advance over the step with those held values. With the
+//! right-hand sides of (24)–(27) constant over the step, the projected flow is exactly
+//! clamp(θ̂ + h·τ) on the box, so no integrator is needed.
+
+use crate::model::{Model, ModelInfo, StepFailure};
+use crate::models::helicopter::regressors;
+use crate::variables::Variable;
+use core::f64::consts::PI;
+
+pub const PITCH: u32 = 0;
+pub const YAW: u32 = 1;
+pub const PITCH_RATE: u32 = 2;
+pub const YAW_RATE: u32 = 3;
+/// External reference inputs: value, first and second derivative, pitch then yaw.
+pub const REF_EXT: [u32; 6] = [4, 5, 6, 7, 8, 9];
+pub const U: [u32; 2] = [10, 11];
+pub const U_UNQUANTIZED: [u32; 2] = [12, 13];
+pub const D: [u32; 2] = [14, 15];
+pub const Z: [u32; 4] = [16, 17, 18, 19];
+pub const Z_NORM: u32 = 20;
+pub const MU: u32 = 21;
+/// The nine estimates in the order θ̂1 (3), θ̂2 (2), β̂1 (2), β̂2 (2).
+pub const HAT: [u32; 9] = [22, 23, 24, 25, 26, 27, 28, 29, 30];
+pub const DET_B_HAT: u32 = 31;
+/// Reference outputs: value, first and second derivative, pitch then yaw.
+pub const REF: [u32; 6] = [32, 33, 34, 35, 36, 37];
+pub const Z_TRACK: u32 = 38;
+pub const U_TOTAL: u32 = 39;
+pub const C: [u32; 4] = [40, 41, 42, 43];
+/// Diagonals of Γ1 (3), Γ2 (2), Γ3 (2), Γ4 (2), in the order of `HAT`.
+pub const GAMMA: [u32; 9] = [44, 45, 46, 47, 48, 49, 50, 51, 52];
+pub const L: [u32; 2] = [53, 54];
+pub const U0: [u32; 2] = [55, 56];
+pub const LAMBDA: u32 = 57;
+/// Amplitude, frequency, offset of the pitch then the yaw reference.
+pub const REF_GEN: [u32; 6] = [58, 59, 60, 61, 62, 63];
+pub const EXTERNAL_REFERENCE: u32 = 64;
+pub const PHI2_PRINTED: u32 = 65;
+pub const HAT0: [u32; 9] = [66, 67, 68, 69, 70, 71, 72, 73, 74];
+pub const HAT_MIN: [u32; 9] = [75, 76, 77, 78, 79, 80, 81, 82, 83];
+pub const HAT_MAX: [u32; 9] = [84, 85, 86, 87, 88, 89, 90, 91, 92];
+pub const DET_B_MIN: u32 = 93;
+
+/// Initial estimates of Section IV; β̂2(0) is the row vector [−β̂2,1, β̂2,2] of eq. (23).
+pub const HAT0_DEFAULT: [f64; 9] = [0.322, 1.8436, 0.0007, 0.4374, 0.0014, 0.0506, 0.0506, -0.0645, 0.0810];
+
+/// Default projection box: 0.1x to 10x of the initial estimate, sign-aware.
+const fn lower(x: f64) -> f64 {
+    if x > 0.0 { 0.1 * x } else { 10.0 * x }
+}
+const fn upper(x: f64) -> f64 {
+    if x > 0.0 { 10.0 * x } else { 0.1 * x }
+}
+
+const MEASURED: [u32; 4] = [PITCH, YAW, PITCH_RATE, YAW_RATE];
+const ALL_INPUTS: &[u32] = &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
+const Z_NORM_INPUTS: &[u32] = &[0, 1, 2, 3, 4, 5, 7, 8];
+const NONE: &[u32] = &[];
+const DEG40: f64 = 40.0 * PI / 180.0;
+
+macro_rules! estimate_vars {
+    ($i:expr, $hat:literal, $hat0:literal, $min:literal, $max:literal, $gamma:literal, $sym:literal) => {
+        [
+            Variable::output(HAT[$i], $hat, concat!("Estimate ", $sym, " (eqs. 24-27, projected)")).depends_on(NONE),
+            Variable::parameter(HAT0[$i], $hat0, HAT0_DEFAULT[$i], concat!("Initial estimate ", $sym, "(0)")),
+            Variable::parameter(HAT_MIN[$i], $min, lower(HAT0_DEFAULT[$i]), concat!("Lower projection bound of ", $sym)),
+            Variable::parameter(HAT_MAX[$i], $max, upper(HAT0_DEFAULT[$i]), concat!("Upper projection bound of ", $sym)),
+            Variable::parameter(GAMMA[$i], $gamma, if $i < 5 { 1.0 } else { 0.01 }, concat!("Adaptation gain for ", $sym, " (diagonal of Γ)")),
+        ]
+    };
+}
+
+/// Per-estimate variables, gathered so that the table below can be assembled in vr order.
+const EST: [[Variable; 5]; 9] = [
+    estimate_vars!(0, "theta1_hat_1", "theta1_hat0_1", "theta1_hat_min_1", "theta1_hat_max_1", "gamma1_1", "θ̂1,1"),
+    estimate_vars!(1, "theta1_hat_2", "theta1_hat0_2", "theta1_hat_min_2", "theta1_hat_max_2", "gamma1_2", "θ̂1,2"),
+    estimate_vars!(2, "theta1_hat_3", "theta1_hat0_3", "theta1_hat_min_3", "theta1_hat_max_3", "gamma1_3", "θ̂1,3"),
+    estimate_vars!(3, "theta2_hat_1", "theta2_hat0_1", "theta2_hat_min_1", "theta2_hat_max_1", "gamma2_1", "θ̂2,1"),
+    estimate_vars!(4, "theta2_hat_2", "theta2_hat0_2", "theta2_hat_min_2", "theta2_hat_max_2", "gamma2_2", "θ̂2,2"),
+    estimate_vars!(5, "beta1_hat_1", "beta1_hat0_1", "beta1_hat_min_1", "beta1_hat_max_1", "gamma3_1", "β̂1,1"),
+    estimate_vars!(6, "beta1_hat_2", "beta1_hat0_2", "beta1_hat_min_2", "beta1_hat_max_2", "gamma3_2", "β̂1,2"),
+    estimate_vars!(7, "beta2_hat_1", "beta2_hat0_1", "beta2_hat_min_1", "beta2_hat_max_1", "gamma4_1", "-β̂2,1 (first element of β̂2, eq. 23)"),
+    estimate_vars!(8, "beta2_hat_2", "beta2_hat0_2", "beta2_hat_min_2", "beta2_hat_max_2", "gamma4_2", "β̂2,2"),
+];
+
+const fn est(i: usize, k: usize) -> Variable {
+    EST[i][k]
+}
+
+pub static VARIABLES: [Variable; 94] = [
+    Variable::input(PITCH, "pitch", 0.0, "Measured pitch angle x1").unit("rad").display("deg"),
+    Variable::input(YAW, "yaw", 0.0, "Measured yaw angle x2").unit("rad").display("deg"),
+    Variable::input(PITCH_RATE, "pitch_rate", 0.0, "Measured pitch rate x3").unit("rad/s"),
+    Variable::input(YAW_RATE, "yaw_rate", 0.0, "Measured yaw rate x4").unit("rad/s"),
+    Variable::input(REF_EXT[0], "pitch_ref_ext", 0.0, "External pitch reference x_r1 (used if external_reference)").unit("rad").display("deg"),
+    Variable::input(REF_EXT[1], "pitch_ref_ext_d1", 0.0, "Its first derivative").unit("rad/s"),
+    Variable::input(REF_EXT[2], "pitch_ref_ext_d2", 0.0, "Its second derivative").unit("rad/s2"),
+    Variable::input(REF_EXT[3], "yaw_ref_ext", 0.0, "External yaw reference x_r2 (used if external_reference)").unit("rad").display("deg"),
+    Variable::input(REF_EXT[4], "yaw_ref_ext_d1", 0.0, "Its first derivative").unit("rad/s"),
+    Variable::input(REF_EXT[5], "yaw_ref_ext_d2", 0.0, "Its second derivative").unit("rad/s2"),
+    Variable::output(U[0], "u1", "Quantized main motor voltage q(u1), eq. (8)").unit("V").discrete().depends_on(ALL_INPUTS),
+    Variable::output(U[1], "u2", "Quantized tail motor voltage q(u2), eq. (8)").unit("V").discrete().depends_on(ALL_INPUTS),
+    Variable::output(U_UNQUANTIZED[0], "u1_unquantized", "Control law u1 before quantization, eq. (19)").unit("V").depends_on(ALL_INPUTS),
+    Variable::output(U_UNQUANTIZED[1], "u2_unquantized", "Control law u2 before quantization, eq. (19)").unit("V").depends_on(ALL_INPUTS),
+    Variable::output(D[0], "d1", "Quantization error d1 = q(u1) - u1, eq. (39)").unit("V").depends_on(ALL_INPUTS),
+    Variable::output(D[1], "d2", "Quantization error d2 = q(u2) - u2, eq. (39)").unit("V").depends_on(ALL_INPUTS),
+    Variable::output(Z[0], "z1", "Pitch tracking error z1 = x1 - x_r1, eq. (9)").unit("rad").display("deg").depends_on(&[0, 4]),
+    Variable::output(Z[1], "z2", "Yaw tracking error z2 = x2 - x_r2, eq. (10)").unit("rad").display("deg").depends_on(&[1, 7]),
+    Variable::output(Z[2], "z3", "z3 = x3 - alpha1 - dx_r1, eq. (11)").unit("rad/s").depends_on(&[0, 2, 4, 5]),
+    Variable::output(Z[3], "z4", "z4 = x4 - alpha2 - dx_r2, eq. (12)").unit("rad/s").depends_on(&[1, 3, 7, 8]),
+    Variable::output(Z_NORM, "z_norm", "Norm of the error vector ||z|| = ||(z1, z2, z3, z4)||").depends_on(Z_NORM_INPUTS),
+    Variable::output(MU, "mu", "Ultimate bound mu of Theorem 2, eq. (45), with |beta_i| delta read as ||(beta_i1 delta_1, beta_i2 delta_2)|| and beta = beta_hat(0)").discrete().depends_on(NONE),
+    est(0, 0), est(1, 0), est(2, 0), est(3, 0), est(4, 0), est(5, 0), est(6, 0), est(7, 0), est(8, 0),
+    Variable::output(DET_B_HAT, "det_B_hat", "Determinant of B_hat = [beta1_hat; beta2_hat], eq. (20)").depends_on(NONE),
+    Variable::output(REF[0], "pitch_ref", "Pitch reference x_r1").unit("rad").display("deg").depends_on(&[4]),
+    Variable::output(REF[1], "pitch_ref_d1", "First derivative of the pitch reference").unit("rad/s").depends_on(&[5]),
+    Variable::output(REF[2], "pitch_ref_d2", "Second derivative of the pitch reference").unit("rad/s2").depends_on(&[6]),
+    Variable::output(REF[3], "yaw_ref", "Yaw reference x_r2").unit("rad").display("deg").depends_on(&[7]),
+    Variable::output(REF[4], "yaw_ref_d1", "First derivative of the yaw reference").unit("rad/s").depends_on(&[8]),
+    Variable::output(REF[5], "yaw_ref_d2", "Second derivative of the yaw reference").unit("rad/s2").depends_on(&[9]),
+    Variable::output(Z_TRACK, "z_track", "Total tracking error, integral of z1^2 + z2^2, eq. (46)").unit("rad2.s").depends_on(NONE),
+    Variable::output(U_TOTAL, "u_total", "Total voltage use, integral of q(u1)^2 + q(u2)^2 (applied voltages), eq. (47)").unit("V2.s").depends_on(NONE),
+    Variable::parameter(C[0], "c1", 6.0, "Design gain c1 of the virtual control alpha1, eq. (13)").unit("1/s"),
+    Variable::parameter(C[1], "c2", 6.0, "Design gain c2 of the virtual control alpha2, eq. (14)").unit("1/s"),
+    Variable::parameter(C[2], "c3", 3.0, "Design gain c3, eq. (21)").unit("1/s"),
+    Variable::parameter(C[3], "c4", 3.0, "Design gain c4, eq. (22)").unit("1/s"),
+    est(0, 4), est(1, 4), est(2, 4), est(3, 4), est(4, 4), est(5, 4), est(6, 4), est(7, 4), est(8, 4),
+    Variable::parameter(L[0], "l1", 0.0, "Quantization interval l1 of input 1, eq. (8); 0 = no quantization").unit("V"),
+    Variable::parameter(L[1], "l2", 0.0, "Quantization interval l2 of input 2, eq. (8); 0 = no quantization").unit("V"),
+    Variable::parameter(U0[0], "u10", 0.0, "u_{1,0} of eq. (8): q(u1) = 0 for |u1| < u_{1,0} + l1/2; must exceed -l1/2").unit("V"),
+    Variable::parameter(U0[1], "u20", 0.0, "u_{2,0} of eq. (8): q(u2) = 0 for |u2| < u_{2,0} + l2/2; must exceed -l2/2").unit("V"),
+    Variable::parameter(LAMBDA, "lambda", 0.999, "lambda of eq. (44)-(45), 0 < lambda < 1"),
+    Variable::parameter(REF_GEN[0], "pitch_ref_amplitude", DEG40, "Amplitude of the internal pitch reference A sin(2 pi f t) + offset").unit("rad").display("deg"),
+    Variable::parameter(REF_GEN[1], "pitch_ref_frequency", 0.05, "Frequency of the internal pitch reference").unit("Hz"),
+    Variable::parameter(REF_GEN[2], "pitch_ref_offset", 0.0, "Offset of the internal pitch reference").unit("rad").display("deg"),
+    Variable::parameter(REF_GEN[3], "yaw_ref_amplitude", 0.0, "Amplitude of the internal yaw reference A sin(2 pi f t) + offset").unit("rad").display("deg"),
+    Variable::parameter(REF_GEN[4], "yaw_ref_frequency", 0.05, "Frequency of the internal yaw reference").unit("Hz"),
+    Variable::parameter(REF_GEN[5], "yaw_ref_offset", 0.0, "Offset of the internal yaw reference").unit("rad").display("deg"),
+    Variable::flag(EXTERNAL_REFERENCE, "external_reference", false, "true: take the reference and its derivatives from the *_ref_ext inputs; false: internal sine generator"),
+    Variable::flag(PHI2_PRINTED, "phi2_printed", false, "false: Coriolis term x3*x4 in phi2 (eq. 4, Euler-Lagrange); true: the paper's printed x2*x4"),
+    est(0, 1), est(1, 1), est(2, 1), est(3, 1), est(4, 1), est(5, 1), est(6, 1), est(7, 1), est(8, 1),
+    est(0, 2), est(1, 2), est(2, 2), est(3, 2), est(4, 2), est(5, 2), est(6, 2), est(7, 2), est(8, 2),
+    est(0, 3), est(1, 3), est(2, 3), est(3, 3), est(4, 3), est(5, 3), est(6, 3), est(7, 3), est(8, 3),
+    Variable::parameter(DET_B_MIN, "det_B_min", 1e-9, "Smallest det(B_hat) accepted; a step that would go below it is discarded"),
+];
+
+pub static INFO: ModelInfo = ModelInfo {
+    model_identifier: "QuantizedAdaptiveController",
+    description: "Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)",
+    variables: &VARIABLES,
+    documentation: include_str!("controller.html"),
+    new: || Box::new(Controller::new()),
+};
+
+/// Uniform quantizer, eq. (8): levels u_{k,i} = u_{k,0} + i·l for i ≥ 1 and 0 inside the dead
+/// zone |u| < u_{k,0} + l/2. An interval l = 0 means no quantization.
+pub fn quantize(u: f64, l: f64, u0: f64) -> f64 {
+    if l == 0.0 {
+        return u;
+    }
+    let a = u.abs();
+    if a < u0 + 0.5 * l {
+        return 0.0;
+    }
+    let i = ((a - u0) / l + 0.5).floor();
+    (u0 + i * l).copysign(u)
+}
+
+/// Largest quantization error δ_k of eq. (40); zero without quantization.
+pub fn delta(l: f64, u0: f64) -> f64 {
+    if l == 0.0 { 0.0 } else { (u0 + 0.5 * l).max(0.5 * l) }
+}
+
+pub struct Controller {
+    v: Vec<f64>,
+    initialized: bool,
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Controller {
+    pub fn new() -> Self {
+        let mut c = Controller { v: INFO.start_values(), initialized: false };
+        c.update_parameters();
+        c.update_outputs(0.0);
+        c
+    }
+
+    fn r(&self, vr: u32) -> f64 {
+        self.v[vr as usize]
+    }
+
+    fn set(&mut self, vr: u32, value: f64) {
+        self.v[vr as usize] = value;
+    }
+
+    fn estimates(&self) -> [f64; 9] {
+        HAT.map(|vr| self.r(vr))
+    }
+
+    /// det B̂ with B̂ = [β̂1; β̂2] (eq. 20) and β̂2 = [−β̂2,1, β̂2,2] (eq. 23).
+    fn det(hat: &[f64; 9]) -> f64 {
+        hat[5] * hat[8] - hat[6] * hat[7]
+    }
+
+    /// Eq. (45) with β = β̂(0), as the paper does for Fig. 8.
+    fn mu(&self) -> f64 {
+        let d = [delta(self.r(L[0]), self.r(U0[0])), delta(self.r(L[1]), self.r(U0[1]))];
+        let b = HAT0.map(|vr| self.r(vr));
+        let n1 = (b[5] * d[0]).hypot(b[6] * d[1]);
+        let n2 = (b[7] * d[0]).hypot(b[8] * d[1]);
+        let c0 = C.iter().map(|&vr| self.r(vr)).fold(f64::INFINITY, f64::min);
+        n1.hypot(n2) / (self.r(LAMBDA) * c0)
+    }
+
+    fn reference(&self, t: f64) -> [f64; 6] {
+        if self.r(EXTERNAL_REFERENCE) != 0.0 {
+            return REF_EXT.map(|vr| self.r(vr));
+        }
+        let axis = |k: usize| {
+            let (a, f, o) = (self.r(REF_GEN[3 * k]), self.r(REF_GEN[3 * k + 1]), self.r(REF_GEN[3 * k + 2]));
+            let w = 2.0 * PI * f;
+            let (s, c) = (w * t).sin_cos();
+            [o + a * s, a * w * c, -a * w * w * s]
+        };
+        let (p, y) = (axis(0), axis(1));
+        [p[0], p[1], p[2], y[0], y[1], y[2]]
+    }
+
+    fn measured(&self) -> [f64; 4] {
+        MEASURED.map(|vr| self.r(vr))
+    }
+}
+
+impl Model for Controller {
+    fn info(&self) -> &'static ModelInfo {
+        &INFO
+    }
+    fn values(&self) -> &[f64] {
+        &self.v
+    }
+    fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.v
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let name = |vr: u32| VARIABLES[vr as usize].name;
+        for vr in C.into_iter().chain(GAMMA) {
+            if self.r(vr) <= 0.0 {
+                return Err(format!("{} must be positive, is {}", name(vr), self.r(vr)));
+            }
+        }
+        for k in 0..2 {
+            let (l, u0) = (self.r(L[k]), self.r(U0[k]));
+            if l < 0.0 {
+                return Err(format!("{} must not be negative, is {l}", name(L[k])));
+            }
+            if l > 0.0 && u0 <= -0.5 * l {
+                return Err(format!("{} must exceed -l/2 (eq. 8), is {u0}", name(U0[k])));
+            }
+        }
+        let lambda = self.r(LAMBDA);
+        if !(lambda > 0.0 && lambda < 1.0) {
+            return Err(format!("lambda must lie in (0, 1), is {lambda}"));
+        }
+        for i in 0..9 {
+            let (lo, x0, hi) = (self.r(HAT_MIN[i]), self.r(HAT0[i]), self.r(HAT_MAX[i]));
+            if !(lo <= x0 && x0 <= hi) {
+                return Err(format!("{} = {x0} lies outside [{}, {}] = [{lo}, {hi}]", name(HAT0[i]), name(HAT_MIN[i]), name(HAT_MAX[i])));
+            }
+        }
+        let det_min = self.r(DET_B_MIN);
+        if det_min <= 0.0 {
+            return Err(format!("det_B_min must be positive, is {det_min}"));
+        }
+        let det0 = Self::det(&HAT0.map(|vr| self.r(vr)));
+        if det0 < det_min {
+            return Err(format!("det(B_hat(0)) = {det0} is below det_B_min = {det_min}: B_hat(0) must be invertible (eq. 19)"));
+        }
+        for vr in [REF_GEN[1], REF_GEN[4]] {
+            if self.r(vr) < 0.0 {
+                return Err(format!("{} must not be negative", name(vr)));
+            }
+        }
+        Ok(())
+    }
+
+    fn update_parameters(&mut self) {
+        if !self.initialized {
+            for (hat, hat0) in HAT.into_iter().zip(HAT0) {
+                self.set(hat, self.r(hat0));
+            }
+            self.set(Z_TRACK, 0.0);
+            self.set(U_TOTAL, 0.0);
+        }
+        self.set(MU, self.mu());
+    }
+
+    fn update_outputs(&mut self, t: f64) {
+        let x = self.measured();
+        let r = self.reference(t);
+        let [c1, c2, c3, c4] = C.map(|vr| self.r(vr));
+        let hat = self.estimates();
+        let z1 = x[0] - r[0]; // (9)
+        let z2 = x[1] - r[3]; // (10)
+        let z3 = x[2] + c1 * z1 - r[1]; // (11) with alpha1 = -c1 z1 (13)
+        let z4 = x[3] + c2 * z2 - r[4]; // (12) with alpha2 = -c2 z2 (14)
+        let (phi1, phi2) = regressors(&x, self.r(PHI2_PRINTED) != 0.0); // (4)
+        let phi1_theta = phi1[0] * hat[0] + phi1[1] * hat[1] + phi1[2] * hat[2];
+        let phi2_theta = phi2[0] * hat[3] + phi2[1] * hat[4];
+        let ub1 = -z1 - phi1_theta - c3 * z3 - c1 * (x[2] - r[1]) + r[2]; // (21)
+        let ub2 = -z2 - phi2_theta - c4 * z4 - c2 * (x[3] - r[4]) + r[5]; // (22)
+        // u = B̂⁻¹ ū (19) with rows β̂1 = [β̂11, β̂12], β̂2 = [−β̂21, β̂22] (20), (23).
+        let det = Self::det(&hat);
+        let u1 = (hat[8] * ub1 - hat[6] * ub2) / det;
+        let u2 = (-hat[7] * ub1 + hat[5] * ub2) / det;
+        let q1 = quantize(u1, self.r(L[0]), self.r(U0[0])); // (8)
+        let q2 = quantize(u2, self.r(L[1]), self.r(U0[1]));
+        for (vr, value) in [
+            (Z[0], z1), (Z[1], z2), (Z[2], z3), (Z[3], z4),
+            (Z_NORM, (z1 * z1 + z2 * z2 + z3 * z3 + z4 * z4).sqrt()),
+            (U_UNQUANTIZED[0], u1), (U_UNQUANTIZED[1], u2),
+            (U[0], q1), (U[1], q2),
+            (D[0], q1 - u1), (D[1], q2 - u2), // (39)
+            (DET_B_HAT, det),
+        ] {
+            self.set(vr, value);
+        }
+        for (vr, value) in REF.into_iter().zip(r) {
+            self.set(vr, value);
+        }
+    }
+
+    fn exit_initialization(&mut self, t: f64) {
+        self.update_parameters();
+        self.initialized = true;
+        self.update_outputs(t);
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+        // The outputs hold the values at t_k (the instance refreshed them before this call).
+        let x = self.measured();
+        let (phi1, phi2) = regressors(&x, self.r(PHI2_PRINTED) != 0.0);
+        let (z3, z4) = (self.r(Z[2]), self.r(Z[3]));
+        let u = U_UNQUANTIZED.map(|vr| self.r(vr));
+        // τ of the update laws: Γ1 φ1 z3 (24), Γ2 φ2 z4 (25), Γ3 u z3 (26), Γ4 u z4 (27).
+        let tau_dir = [
+            phi1[0] * z3, phi1[1] * z3, phi1[2] * z3,
+            phi2[0] * z4, phi2[1] * z4,
+            u[0] * z3, u[1] * z3,
+            u[0] * z4, u[1] * z4,
+        ];
+        let mut hat = self.estimates();
+        for i in 0..9 {
+            let step = h * self.r(GAMMA[i]) * tau_dir[i];
+            // Proj: element-wise box projection, which satisfies (28) for diagonal Γ.
+            hat[i] = (hat[i] + step).clamp(self.r(HAT_MIN[i]), self.r(HAT_MAX[i]));
+        }
+        let det = Self::det(&hat);
+        if !(det >= self.r(DET_B_MIN)) {
+            return Err(StepFailure(format!(
+                "det(B_hat) would fall to {det:e} at t = {}, below det_B_min = {:e}", t + h, self.r(DET_B_MIN))));
+        }
+        let (z1, z2) = (self.r(Z[0]), self.r(Z[1]));
+        let (q1, q2) = (self.r(U[0]), self.r(U[1]));
+        let z_track = self.r(Z_TRACK) + h * (z1 * z1 + z2 * z2); // (46)
+        let u_total = self.r(U_TOTAL) + h * (q1 * q1 + q2 * q2); // (47), applied voltages
+        if !(z_track.is_finite() && u_total.is_finite()) {
+            return Err(StepFailure(format!("metrics became non-finite at t = {}", t + h)));
+        }
+        for (vr, value) in HAT.into_iter().zip(hat) {
+            self.set(vr, value);
+        }
+        self.set(Z_TRACK, z_track);
+        self.set(U_TOTAL, u_total);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantizer_levels_follow_eq_8() {
+        assert_eq!(quantize(0.49, 1.0, 0.0), 0.0);
+        assert_eq!(quantize(0.5, 1.0, 0.0), 1.0);
+        assert_eq!(quantize(1.49, 1.0, 0.0), 1.0);
+        assert_eq!(quantize(-1.5, 1.0, 0.0), -2.0);
+        assert_eq!(quantize(0.3, 0.0, 0.0), 0.3);
+        // With u_{k,0} = 0.2 the dead zone widens to 0.7 and the levels are 1.2, 2.2, ...
+        assert_eq!(quantize(0.69, 1.0, 0.2), 0.0);
+        assert_eq!(quantize(0.7, 1.0, 0.2), 1.2);
+        assert_eq!(quantize(1.71, 1.0, 0.2), 2.2);
+        for k in -300..300 {
+            let u = k as f64 * 0.037;
+            assert!((quantize(u, 1.0, 0.0) - u).abs() <= delta(1.0, 0.0));
+        }
+    }
+
+    #[test]
+    fn mu_for_the_paper_scenario() {
+        let mut c = Controller::new();
+        c.set(L[0], 1.0);
+        c.set(L[1], 1.0);
+        c.update_parameters();
+        let mu = c.r(MU);
+        assert!((mu - 0.0210).abs() < 5e-4, "mu = {mu}");
+    }
+
+    #[test]
+    fn default_box_is_sign_aware() {
+        for i in 0..9 {
+            let (lo, x, hi) = (lower(HAT0_DEFAULT[i]), HAT0_DEFAULT[i], upper(HAT0_DEFAULT[i]));
+            assert!(lo < x && x < hi && lo * hi > 0.0);
+        }
+    }
+}

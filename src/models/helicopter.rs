@@ -1,0 +1,290 @@
+//! `Helicopter2DOF`: the Quanser Aero plant, eqs. (1)–(7) of the paper.
+//!
+//! States x = [ϑ, ψ, ϑ̇, ψ̇] (eq. 1) are the outputs; inputs are the voltages that reach the
+//! motors (already quantized, eq. 36). Inside fmi2DoStep the inputs are held and the ODE is
+//! integrated with an error-controlled Dormand–Prince method that lands exactly on t + h.
+
+use crate::model::{Model, ModelInfo, StepFailure};
+use crate::solver::{self, Tolerance};
+use crate::variables::Variable;
+
+pub const U1: u32 = 0;
+pub const U2: u32 = 1;
+pub const PITCH: u32 = 2;
+pub const YAW: u32 = 3;
+pub const PITCH_RATE: u32 = 4;
+pub const YAW_RATE: u32 = 5;
+pub const M: u32 = 6;
+pub const G: u32 = 7;
+pub const L_CM: u32 = 8;
+pub const I_P: u32 = 9;
+pub const I_Y: u32 = 10;
+pub const D_VP: u32 = 11;
+pub const D_VY: u32 = 12;
+pub const K_PP: u32 = 13;
+pub const K_PY: u32 = 14;
+pub const K_YP: u32 = 15;
+pub const K_YY: u32 = 16;
+pub const PHI2_PRINTED: u32 = 17;
+pub const SOLVER_TOLERANCE: u32 = 18;
+pub const THETA1: [u32; 3] = [19, 20, 21];
+pub const THETA2: [u32; 2] = [22, 23];
+pub const BETA11: u32 = 24;
+pub const BETA12: u32 = 25;
+pub const BETA21: u32 = 26;
+pub const BETA22: u32 = 27;
+
+/// The physical set that reproduces the paper's initial estimates exactly (the paper's
+/// simulation assumed β = β̂(0)); derived here in full double precision because rounded values
+/// make the yaw, which has no restoring force, drift by 1e-4 rad in 20 s.
+pub mod defaults {
+    pub const G: f64 = 9.81;
+    pub const M: f64 = 1.07;
+    pub const L_CM: f64 = 0.0007 * G / 1.8436;
+    /// J = I_p + m·l_cm², the pitch inertia about the pivot; chosen so that θ1,3 = 0.0007.
+    pub const J: f64 = M * L_CM * L_CM / 0.0007;
+    pub const I_P: f64 = J - M * L_CM * L_CM;
+    pub const I_Y: f64 = J;
+    pub const D_VP: f64 = 0.322 * J;
+    pub const D_VY: f64 = 0.4374 * I_Y;
+    pub const K_PP: f64 = 0.0506 * J;
+    pub const K_PY: f64 = 0.0506 * J;
+    pub const K_YP: f64 = 0.0645 * I_Y;
+    pub const K_YY: f64 = 0.081 * I_Y;
+}
+
+const DEPS_NONE: &[u32] = &[];
+
+pub static VARIABLES: [Variable; 28] = [
+    Variable::input(U1, "u1", 0.0, "Voltage applied to the main (pitch) motor, q(u1)").unit("V"),
+    Variable::input(U2, "u2", 0.0, "Voltage applied to the tail (yaw) motor, q(u2)").unit("V"),
+    Variable::state_output(PITCH, "pitch", 0.0, "Pitch angle x1 = ϑ (eq. 1); start value is ϑ(0)")
+        .unit("rad").display("deg").depends_on(DEPS_NONE),
+    Variable::state_output(YAW, "yaw", 0.0, "Yaw angle x2 = ψ (eq. 1); start value is ψ(0)")
+        .unit("rad").display("deg").depends_on(DEPS_NONE),
+    Variable::state_output(PITCH_RATE, "pitch_rate", 0.0, "Pitch rate x3 (eq. 1); start value is x3(0)")
+        .unit("rad/s").depends_on(DEPS_NONE),
+    Variable::state_output(YAW_RATE, "yaw_rate", 0.0, "Yaw rate x4 (eq. 1); start value is x4(0)")
+        .unit("rad/s").depends_on(DEPS_NONE),
+    Variable::parameter(M, "m", defaults::M, "Total mass of the Aero body").unit("kg"),
+    Variable::parameter(G, "g", defaults::G, "Gravitational acceleration").unit("m/s2"),
+    Variable::parameter(L_CM, "l_cm", defaults::L_CM, "Distance from the pivot to the centre of mass").unit("m"),
+    Variable::parameter(I_P, "I_p", defaults::I_P, "Pitch moment of inertia about the centre of mass").unit("kg.m2"),
+    Variable::parameter(I_Y, "I_y", defaults::I_Y, "Yaw moment of inertia").unit("kg.m2"),
+    Variable::parameter(D_VP, "D_Vp", defaults::D_VP, "Viscous damping of pitch").unit("N.m.s/rad"),
+    Variable::parameter(D_VY, "D_Vy", defaults::D_VY, "Viscous damping of yaw").unit("N.m.s/rad"),
+    Variable::parameter(K_PP, "K_pp", defaults::K_PP, "Thrust torque gain, main motor on pitch").unit("N.m/V"),
+    Variable::parameter(K_PY, "K_py", defaults::K_PY, "Cross thrust torque gain, tail motor on pitch").unit("N.m/V"),
+    Variable::parameter(K_YP, "K_yp", defaults::K_YP, "Cross thrust torque gain, main motor on yaw").unit("N.m/V"),
+    Variable::parameter(K_YY, "K_yy", defaults::K_YY, "Thrust torque gain, tail motor on yaw").unit("N.m/V"),
+    Variable::flag(PHI2_PRINTED, "phi2_printed", false,
+        "false: Coriolis term x3*x4 of the Euler-Lagrange derivation in phi2 (eq. 4); true: the paper's printed x2*x4"),
+    Variable::parameter(SOLVER_TOLERANCE, "solver_tolerance", 1e-10,
+        "Relative tolerance of the internal Dormand-Prince integrator (absolute: 1e-3 of it)"),
+    Variable::calculated(THETA1[0], "theta1_1", "θ1,1 = D_Vp/(I_p + m l_cm²), eq. (5)").unit("1/s"),
+    Variable::calculated(THETA1[1], "theta1_2", "θ1,2 = m g l_cm/(I_p + m l_cm²), eq. (5)").unit("1/s2"),
+    Variable::calculated(THETA1[2], "theta1_3", "θ1,3 = m l_cm²/(I_p + m l_cm²), eq. (5)"),
+    Variable::calculated(THETA2[0], "theta2_1", "θ2,1 = D_Vy/I_y, eq. (5)").unit("1/s"),
+    Variable::calculated(THETA2[1], "theta2_2", "θ2,2 = 2 m l_cm²/I_y, eq. (5)"),
+    Variable::calculated(BETA11, "beta11", "β1,1 = K_pp/(I_p + m l_cm²), eq. (6)"),
+    Variable::calculated(BETA12, "beta12", "β1,2 = K_py/(I_p + m l_cm²), eq. (6)"),
+    Variable::calculated(BETA21, "beta21", "β2,1 = K_yp/I_y, eq. (7)"),
+    Variable::calculated(BETA22, "beta22", "β2,2 = K_yy/I_y, eq. (7)"),
+];
+
+pub static INFO: ModelInfo = ModelInfo {
+    model_identifier: "Helicopter2DOF",
+    description: "Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)",
+    variables: &VARIABLES,
+    documentation: include_str!("helicopter.html"),
+    new: || Box::new(Helicopter::new()),
+};
+
+/// The plant's coefficients θ1, θ2 (eq. 5) and β (eqs. 6–7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients {
+    pub theta1: [f64; 3],
+    pub theta2: [f64; 2],
+    pub beta: [[f64; 2]; 2],
+    pub phi2_printed: bool,
+}
+
+/// Regressors φ1, φ2 of eq. (4). `phi2_printed` selects the paper's printed x2·x4 instead of
+/// the Coriolis term x3·x4 that the Euler–Lagrange derivation gives (yaw is cyclic, and only
+/// x3·x4 has the units of θ2's row).
+pub fn regressors(x: &[f64; 4], phi2_printed: bool) -> ([f64; 3], [f64; 2]) {
+    let (s, c) = x[0].sin_cos();
+    let coriolis = if phi2_printed { x[1] } else { x[2] };
+    ([-x[2], -s, x[3] * x[3] * c * s], [-x[3], -coriolis * x[3] * c * s])
+}
+
+impl Coefficients {
+    /// dx/dt of eq. (3) for applied voltages v.
+    pub fn rhs(&self, x: &[f64; 4], v: [f64; 2]) -> [f64; 4] {
+        let (phi1, phi2) = regressors(x, self.phi2_printed);
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
+        [
+            x[2],
+            x[3],
+            dot(&phi1, &self.theta1) + self.beta[0][0] * v[0] + self.beta[0][1] * v[1],
+            dot(&phi2, &self.theta2) - self.beta[1][0] * v[0] + self.beta[1][1] * v[1],
+        ]
+    }
+}
+
+pub struct Helicopter {
+    v: Vec<f64>,
+    /// Step size the integrator tries first in the next fmi2DoStep (hidden state).
+    next_step: f64,
+}
+
+impl Helicopter {
+    pub fn new() -> Self {
+        let mut h = Helicopter { v: INFO.start_values(), next_step: 0.0 };
+        h.update_parameters();
+        h
+    }
+
+    fn r(&self, vr: u32) -> f64 {
+        self.v[vr as usize]
+    }
+
+    pub fn coefficients(&self) -> Coefficients {
+        let r = |vr| self.r(vr);
+        Coefficients {
+            theta1: THETA1.map(r),
+            theta2: THETA2.map(r),
+            beta: [[r(BETA11), r(BETA12)], [r(BETA21), r(BETA22)]],
+            phi2_printed: r(PHI2_PRINTED) != 0.0,
+        }
+    }
+
+    fn state(&self) -> [f64; 4] {
+        [PITCH, YAW, PITCH_RATE, YAW_RATE].map(|vr| self.r(vr))
+    }
+}
+
+impl Default for Helicopter {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Model for Helicopter {
+    fn info(&self) -> &'static ModelInfo {
+        &INFO
+    }
+    fn values(&self) -> &[f64] {
+        &self.v
+    }
+    fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.v
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        for (vr, name) in [(M, "m"), (I_Y, "I_y"), (G, "g")] {
+            if self.r(vr) <= 0.0 {
+                return Err(format!("{name} must be positive, is {}", self.r(vr)));
+            }
+        }
+        for (vr, name) in [(L_CM, "l_cm"), (I_P, "I_p"), (D_VP, "D_Vp"), (D_VY, "D_Vy")] {
+            if self.r(vr) < 0.0 {
+                return Err(format!("{name} must not be negative, is {}", self.r(vr)));
+            }
+        }
+        if self.r(I_P) + self.r(M) * self.r(L_CM).powi(2) <= 0.0 {
+            return Err("I_p + m*l_cm^2 must be positive".into());
+        }
+        let tol = self.r(SOLVER_TOLERANCE);
+        if !(1e-14..=1e-3).contains(&tol) {
+            return Err(format!("solver_tolerance must lie in [1e-14, 1e-3], is {tol}"));
+        }
+        Ok(())
+    }
+
+    fn update_parameters(&mut self) {
+        let (m, g, l) = (self.r(M), self.r(G), self.r(L_CM));
+        let jp = self.r(I_P) + m * l * l; // pitch inertia about the pivot, denominators of (5), (6)
+        let iy = self.r(I_Y);
+        let calc = [
+            (THETA1[0], self.r(D_VP) / jp),    // (5)
+            (THETA1[1], m * g * l / jp),       // (5)
+            (THETA1[2], m * l * l / jp),       // (5)
+            (THETA2[0], self.r(D_VY) / iy),    // (5)
+            (THETA2[1], 2.0 * m * l * l / iy), // (5)
+            (BETA11, self.r(K_PP) / jp),       // (6)
+            (BETA12, self.r(K_PY) / jp),       // (6)
+            (BETA21, self.r(K_YP) / iy),       // (7)
+            (BETA22, self.r(K_YY) / iy),       // (7)
+        ];
+        for (vr, value) in calc {
+            self.v[vr as usize] = value;
+        }
+    }
+
+    fn update_outputs(&mut self, _t: f64) {
+        // The outputs are the states: nothing depends directly on the inputs.
+    }
+
+    fn exit_initialization(&mut self, _t: f64) {
+        self.next_step = 0.0;
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+        let coeffs = self.coefficients();
+        let v = [self.r(U1), self.r(U2)];
+        let rtol = self.r(SOLVER_TOLERANCE);
+        let tol = Tolerance { rtol, atol: rtol * 1e-3, max_steps: 1_000_000 };
+        let mut x = self.state();
+        let mut next = self.next_step;
+        solver::integrate(|_, x| coeffs.rhs(x, v), t, t + h, &mut x, &mut next, tol)
+            .map_err(|e| StepFailure(format!("plant integration failed: {e}")))?;
+        for (vr, value) in [PITCH, YAW, PITCH_RATE, YAW_RATE].into_iter().zip(x) {
+            self.v[vr as usize] = value;
+        }
+        self.next_step = next;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_reproduce_the_papers_initial_estimates() {
+        let h = Helicopter::new();
+        let c = h.coefficients();
+        let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * b.abs();
+        for (a, b) in c.theta1.iter().zip([0.322, 1.8436, 0.0007]) {
+            assert!(close(*a, b), "{a} vs {b}");
+        }
+        for (a, b) in c.theta2.iter().zip([0.4374, 0.0014]) {
+            assert!(close(*a, b), "{a} vs {b}");
+        }
+        for (a, b) in [c.beta[0][0], c.beta[0][1], c.beta[1][0], c.beta[1][1]].iter().zip([0.0506, 0.0506, 0.0645, 0.081]) {
+            assert!(close(*a, b), "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn issue_values_of_the_physical_defaults() {
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        assert!(rel(defaults::L_CM, 3.7247776e-3) < 1e-7);
+        assert!(rel(defaults::I_P, 0.021192506) < 1e-7);
+        assert!(rel(defaults::I_Y, 0.021207351) < 1e-7);
+        assert!(rel(defaults::D_VP, 6.8287672e-3) < 1e-7);
+        assert!(rel(defaults::D_VY, 9.2760955e-3) < 1e-7);
+        assert!(rel(defaults::K_PP, 1.0730920e-3) < 1e-7);
+        assert!(rel(defaults::K_YP, 1.3678742e-3) < 1e-7);
+        assert!(rel(defaults::K_YY, 1.7177955e-3) < 1e-7);
+    }
+
+    #[test]
+    fn hanging_at_rest_stays_at_rest() {
+        let mut h = Helicopter::new();
+        h.exit_initialization(0.0);
+        h.do_step(0.0, 1.0).unwrap();
+        assert_eq!(h.state(), [0.0; 4]);
+    }
+}

@@ -1,0 +1,206 @@
+//! The variable table: the one description of a model's interface. It drives get/set checks in
+//! the instance and the generated modelDescription.xml alike.
+
+/// Value reference, as the C ABI passes it (`fmi2ValueReference` is `unsigned int`).
+pub type ValueReference = u32;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Type {
+    Real,
+    Boolean,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// Which inputs an output depends on directly (ModelStructure `dependencies`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dependencies {
+    /// The attribute is omitted: depends on every known (used for InitialUnknowns).
+    All,
+    /// An explicit list, possibly empty (no direct feedthrough).
+    On(&'static [ValueReference]),
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Variable {
+    pub vr: ValueReference,
+    pub name: &'static str,
+    pub description: &'static str,
+    pub ty: Type,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// `None` leaves the attribute out where the standard forbids or defaults it.
+    pub initial: Option<Initial>,
+    /// Start value; booleans are stored as 0.0 / 1.0 like every value of an instance.
+    pub start: Option<f64>,
+    pub unit: Option<&'static str>,
+    pub display_unit: Option<&'static str>,
+    /// Direct dependencies of an output on inputs; ignored for other causalities.
+    pub dependencies: Dependencies,
+}
+
+impl Variable {
+    const fn base(vr: ValueReference, name: &'static str, description: &'static str) -> Self {
+        Variable {
+            vr,
+            name,
+            description,
+            ty: Type::Real,
+            causality: Causality::Local,
+            variability: Variability::Continuous,
+            initial: None,
+            start: None,
+            unit: None,
+            display_unit: None,
+            dependencies: Dependencies::On(&[]),
+        }
+    }
+
+    /// A fixed Real parameter with a start value.
+    pub const fn parameter(vr: ValueReference, name: &'static str, start: f64, description: &'static str) -> Self {
+        Variable {
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            start: Some(start),
+            ..Self::base(vr, name, description)
+        }
+    }
+
+    /// A fixed Boolean parameter.
+    pub const fn flag(vr: ValueReference, name: &'static str, start: bool, description: &'static str) -> Self {
+        Variable {
+            ty: Type::Boolean,
+            start: Some(if start { 1.0 } else { 0.0 }),
+            ..Self::parameter(vr, name, 0.0, description)
+        }
+    }
+
+    /// A calculated parameter: computed from parameters during initialization.
+    pub const fn calculated(vr: ValueReference, name: &'static str, description: &'static str) -> Self {
+        Variable {
+            causality: Causality::CalculatedParameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Calculated),
+            ..Self::base(vr, name, description)
+        }
+    }
+
+    /// A continuous Real input; inputs must have a start value in FMI 2.0.
+    pub const fn input(vr: ValueReference, name: &'static str, start: f64, description: &'static str) -> Self {
+        Variable { causality: Causality::Input, start: Some(start), ..Self::base(vr, name, description) }
+    }
+
+    /// An output computed by the model (`initial="calculated"`).
+    pub const fn output(vr: ValueReference, name: &'static str, description: &'static str) -> Self {
+        Variable {
+            causality: Causality::Output,
+            initial: Some(Initial::Calculated),
+            ..Self::base(vr, name, description)
+        }
+    }
+
+    /// An output that is a state with a settable initial value (`initial="exact"`).
+    pub const fn state_output(vr: ValueReference, name: &'static str, start: f64, description: &'static str) -> Self {
+        Variable {
+            causality: Causality::Output,
+            initial: Some(Initial::Exact),
+            start: Some(start),
+            ..Self::base(vr, name, description)
+        }
+    }
+
+    pub const fn unit(self, unit: &'static str) -> Self {
+        Variable { unit: Some(unit), ..self }
+    }
+
+    pub const fn display(self, display_unit: &'static str) -> Self {
+        Variable { display_unit: Some(display_unit), ..self }
+    }
+
+    pub const fn discrete(self) -> Self {
+        Variable { variability: Variability::Discrete, ..self }
+    }
+
+    pub const fn depends_on(self, inputs: &'static [ValueReference]) -> Self {
+        Variable { dependencies: Dependencies::On(inputs), ..self }
+    }
+
+    /// May the importer write this variable in the given phase? (FMI 2.0 §2.2.7, §4.2.4)
+    pub fn settable(&self, phase: SetPhase) -> bool {
+        let has_start = matches!(self.initial, Some(Initial::Exact | Initial::Approx))
+            || self.causality == Causality::Input;
+        match phase {
+            SetPhase::Instantiated => has_start,
+            SetPhase::Initialization => has_start,
+            SetPhase::Stepping => {
+                self.causality == Causality::Input
+                    || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
+            }
+        }
+    }
+}
+
+/// The phases that differ in what fmi2Set* may write.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SetPhase {
+    Instantiated,
+    Initialization,
+    Stepping,
+}
+
+/// A unit of the modelDescription: SI base-unit exponents and the display units offered.
+#[derive(Clone, Copy, Debug)]
+pub struct Unit {
+    pub name: &'static str,
+    /// Exponents of kg, m, s, A, K, mol, cd, rad.
+    pub base: [i8; 8],
+    pub display: &'static [(&'static str, f64)],
+}
+
+const DEG_PER_RAD: f64 = 180.0 / core::f64::consts::PI;
+
+/// Every unit the models use; the description lists the ones a model refers to.
+pub const UNITS: &[Unit] = &[
+    Unit { name: "rad", base: [0, 0, 0, 0, 0, 0, 0, 1], display: &[("deg", DEG_PER_RAD)] },
+    Unit { name: "rad/s", base: [0, 0, -1, 0, 0, 0, 0, 1], display: &[("deg/s", DEG_PER_RAD)] },
+    Unit { name: "rad/s2", base: [0, 0, -2, 0, 0, 0, 0, 1], display: &[("deg/s2", DEG_PER_RAD)] },
+    Unit { name: "V", base: [1, 2, -3, -1, 0, 0, 0, 0], display: &[] },
+    Unit { name: "V2.s", base: [2, 4, -5, -2, 0, 0, 0, 0], display: &[] },
+    Unit { name: "rad2.s", base: [0, 0, 1, 0, 0, 0, 0, 2], display: &[] },
+    Unit { name: "kg", base: [1, 0, 0, 0, 0, 0, 0, 0], display: &[] },
+    Unit { name: "m", base: [0, 1, 0, 0, 0, 0, 0, 0], display: &[] },
+    Unit { name: "m/s2", base: [0, 1, -2, 0, 0, 0, 0, 0], display: &[] },
+    Unit { name: "kg.m2", base: [1, 2, 0, 0, 0, 0, 0, 0], display: &[] },
+    Unit { name: "N.m.s/rad", base: [1, 2, -1, 0, 0, 0, 0, -1], display: &[] },
+    Unit { name: "N.m/V", base: [0, 0, 1, 1, 0, 0, 0, 0], display: &[] },
+    Unit { name: "Hz", base: [0, 0, -1, 0, 0, 0, 0, 0], display: &[] },
+    Unit { name: "1/s", base: [0, 0, -1, 0, 0, 0, 0, 0], display: &[] },
+    Unit { name: "1/s2", base: [0, 0, -2, 0, 0, 0, 0, 0], display: &[] },
+];
+
+pub fn unit(name: &str) -> Option<&'static Unit> {
+    UNITS.iter().find(|u| u.name == name)
+}

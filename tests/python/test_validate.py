@@ -1,0 +1,32 @@
+"""fmpy's validator (schema, ModelStructure, start values, causality/variability, units)."""
+import os
+
+import fmpy
+import pytest
+
+from experiment import cosim
+
+
+@pytest.mark.parametrize("name", [cosim.PLANT_FILE, cosim.CONTROLLER_FILE])
+def test_validate_fmu(fmu_dir, name):
+    problems = fmpy.validate_fmu(os.path.join(fmu_dir, name))
+    assert problems == [], "\n".join(problems)
+
+
+@pytest.mark.parametrize("name", [cosim.PLANT_FILE, cosim.CONTROLLER_FILE])
+def test_is_fmi2_cosimulation_linux64(fmu_dir, name):
+    info = fmpy.read_model_description(os.path.join(fmu_dir, name))
+    assert info.fmiVersion == "2.0"
+    assert info.coSimulation is not None
+    assert "linux64" in fmpy.supported_platforms(os.path.join(fmu_dir, name))
+
+
+def test_interface_names(plant_fmu, ctrl_fmu):
+    """The fixed contract between the FMUs and this master (names, causality)."""
+    plant, ctrl = cosim.open_fmu(plant_fmu), cosim.open_fmu(ctrl_fmu)
+    assert set(plant.names("input")) == set(cosim.VOLTAGES)
+    assert set(cosim.STATES) <= set(plant.names("output"))
+    assert set(cosim.STATES) | set(cosim.EXTERNAL_REFERENCE) <= set(ctrl.names("input"))
+    assert set(cosim.DEFAULT_OUTPUTS) - set(cosim.STATES) <= set(ctrl.names("output"))
+    for s in cosim.STATES:       # x(0) is given through these start values
+        assert plant.variable(s).initial == "exact"
