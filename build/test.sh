@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Every test: the Rust suite (unit, FFI through the real shared library, modelDescription
+# freshness) and the Python suite (fmpy validation, plant vs scipy, closed loop vs the
+# independent reference, the main job).
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+"$root/build/setup-venv.sh"
+"$root/build/package.sh"
+cd "$root"
+cargo test --workspace
+"$root/.venv/bin/python" -m pytest tests/python -q "$@"

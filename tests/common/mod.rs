@@ -1,0 +1,156 @@
+//! A minimal importer for the tests: loads the real shared library with dlopen, as a tool
+//! would, and calls the exported C functions through their addresses.
+#![allow(dead_code)]
+
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+pub const OK: c_int = 0;
+pub const DISCARD: c_int = 2;
+pub const ERROR: c_int = 3;
+
+/// The cdylib cargo built next to the test executable.
+pub fn library_path() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().unwrap().parent().unwrap();
+    let p = dir.join("libaero_fmu.so");
+    assert!(p.exists(), "{} not built", p.display());
+    p
+}
+
+pub struct Library(*mut c_void);
+unsafe impl Send for Library {}
+unsafe impl Sync for Library {}
+
+impl Library {
+    pub fn open() -> Library {
+        let path = CString::new(library_path().to_str().unwrap()).unwrap();
+        let h = unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        assert!(!h.is_null(), "dlopen failed");
+        Library(h)
+    }
+
+    pub fn symbol(&self, name: &str) -> *mut c_void {
+        let n = CString::new(name).unwrap();
+        unsafe { libc::dlsym(self.0, n.as_ptr()) }
+    }
+
+    /// # Safety: `F` must be the function's true C type.
+    pub unsafe fn get<F: Copy>(&self, name: &str) -> F {
+        let p = self.symbol(name);
+        assert!(!p.is_null(), "{name} not exported");
+        unsafe { std::mem::transmute_copy(&p) }
+    }
+}
+
+pub type Component = *mut c_void;
+pub type LoggerFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+#[repr(C)]
+pub struct Callbacks {
+    pub logger: Option<LoggerFn>,
+    pub allocate: *const c_void,
+    pub free: *const c_void,
+    pub step_finished: *const c_void,
+    pub env: *mut c_void,
+}
+
+/// Messages received by `record_logger`, as (environment, status, category, text).
+pub static LOG: Mutex<Vec<(usize, c_int, String, String)>> = Mutex::new(Vec::new());
+
+/// A logger that records its arguments; the format must be "%s" with the text as argument.
+/// Rust cannot define a C-variadic function on stable, so this takes the one argument the FMU
+/// passes after the format explicitly; on x86-64 System V a variadic call with pointer
+/// arguments passes them in the same registers, so the FMU's call lands here correctly.
+pub unsafe extern "C" fn record_logger_fixed(env: *mut c_void, _name: *const c_char, status: c_int, category: *const c_char, fmt: *const c_char, text: *const c_char) {
+    let fmt = unsafe { CStr::from_ptr(fmt) }.to_string_lossy().into_owned();
+    assert_eq!(fmt, "%s", "the message must not be used as a format");
+    assert!(!category.is_null());
+    let text = unsafe { CStr::from_ptr(text) }.to_string_lossy().into_owned();
+    let cat = unsafe { CStr::from_ptr(category) }.to_string_lossy().into_owned();
+    LOG.lock().unwrap().push((env as usize, status, cat, text));
+}
+
+pub fn record_logger() -> LoggerFn {
+    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, *const c_char);
+    let f: Fixed = record_logger_fixed;
+    // SAFETY: see record_logger_fixed.
+    unsafe { std::mem::transmute::<Fixed, LoggerFn>(f) }
+}
+
+/// Typed access to the functions the tests use.
+pub struct Fmi {
+    pub lib: Library,
+    pub instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Component,
+    pub free: unsafe extern "C" fn(Component),
+    pub setup: unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> c_int,
+    pub enter_init: unsafe extern "C" fn(Component) -> c_int,
+    pub exit_init: unsafe extern "C" fn(Component) -> c_int,
+    pub terminate: unsafe extern "C" fn(Component) -> c_int,
+    pub reset: unsafe extern "C" fn(Component) -> c_int,
+    pub get_real: unsafe extern "C" fn(Component, *const u32, usize, *mut f64) -> c_int,
+    pub set_real: unsafe extern "C" fn(Component, *const u32, usize, *const f64) -> c_int,
+    pub get_boolean: unsafe extern "C" fn(Component, *const u32, usize, *mut c_int) -> c_int,
+    pub set_boolean: unsafe extern "C" fn(Component, *const u32, usize, *const c_int) -> c_int,
+    pub do_step: unsafe extern "C" fn(Component, f64, f64, c_int) -> c_int,
+    pub get_real_status: unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int,
+    pub set_debug_logging: unsafe extern "C" fn(Component, c_int, usize, *const *const c_char) -> c_int,
+}
+
+impl Fmi {
+    pub fn load() -> Fmi {
+        let lib = Library::open();
+        unsafe {
+            Fmi {
+                instantiate: lib.get("fmi2Instantiate"),
+                free: lib.get("fmi2FreeInstance"),
+                setup: lib.get("fmi2SetupExperiment"),
+                enter_init: lib.get("fmi2EnterInitializationMode"),
+                exit_init: lib.get("fmi2ExitInitializationMode"),
+                terminate: lib.get("fmi2Terminate"),
+                reset: lib.get("fmi2Reset"),
+                get_real: lib.get("fmi2GetReal"),
+                set_real: lib.get("fmi2SetReal"),
+                get_boolean: lib.get("fmi2GetBoolean"),
+                set_boolean: lib.get("fmi2SetBoolean"),
+                do_step: lib.get("fmi2DoStep"),
+                get_real_status: lib.get("fmi2GetRealStatus"),
+                set_debug_logging: lib.get("fmi2SetDebugLogging"),
+                lib,
+            }
+        }
+    }
+
+    /// A Co-Simulation instance of `id` with the recording logger and environment `env`.
+    pub fn instantiate_cs(&self, id: &str, env: usize) -> Component {
+        let info = aero_fmu::models::by_identifier(id).unwrap();
+        let guid = CString::new(aero_fmu::model_description::guid(info)).unwrap();
+        let cb = Callbacks { logger: Some(record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: env as *mut c_void };
+        let name = CString::new(format!("{id}_{env}")).unwrap();
+        unsafe { (self.instantiate)(name.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0) }
+    }
+
+    pub fn set(&self, c: Component, vr: u32, x: f64) -> c_int {
+        unsafe { (self.set_real)(c, &vr, 1, &x) }
+    }
+
+    pub fn get(&self, c: Component, vr: u32) -> f64 {
+        let mut x = f64::NAN;
+        assert_eq!(unsafe { (self.get_real)(c, &vr, 1, &mut x) }, OK);
+        x
+    }
+
+    pub fn initialize(&self, c: Component, start: f64) {
+        unsafe {
+            assert_eq!((self.setup)(c, 0, 0.0, start, 0, 0.0), OK);
+            assert_eq!((self.enter_init)(c), OK);
+            assert_eq!((self.exit_init)(c), OK);
+        }
+    }
+}
+
+/// Messages logged for environment `env` so far.
+pub fn messages(env: usize) -> Vec<(c_int, String, String)> {
+    LOG.lock().unwrap().iter().filter(|m| m.0 == env).map(|m| (m.1, m.2.clone(), m.3.clone())).collect()
+}

@@ -1,0 +1,201 @@
+//! The C ABI as an importer sees it: the real shared library loaded with dlopen.
+
+mod common;
+use aero_fmu::models::{controller, helicopter};
+use common::*;
+use std::ffi::{CString, c_char};
+
+/// Every FMI 2.0 function of the common, Co-Simulation and Model Exchange interfaces.
+const FUNCTIONS: [&str; 44] = [
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
+    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset",
+    "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger",
+    "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate", "fmi2GetDirectionalDerivative",
+    "fmi2EnterEventMode", "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode", "fmi2CompletedIntegratorStep",
+    "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives", "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates", "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+];
+
+#[test]
+fn every_fmi2_function_is_exported_and_nothing_else() {
+    let lib = Library::open();
+    for f in FUNCTIONS {
+        assert!(!lib.symbol(f).is_null(), "{f} is not exported");
+    }
+    // The dynamic symbol table holds the 44 functions and no other fmi2 name.
+    let out = std::process::Command::new("nm").args(["-D", "--defined-only"]).arg(library_path()).output().expect("nm runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let exported: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().nth(2)).filter(|s| s.starts_with("fmi2")).collect();
+    assert_eq!(exported.len(), FUNCTIONS.len(), "{exported:?}");
+}
+
+#[test]
+fn version_and_platform() {
+    let lib = Library::open();
+    unsafe {
+        let v: extern "C" fn() -> *const c_char = lib.get("fmi2GetVersion");
+        let p: extern "C" fn() -> *const c_char = lib.get("fmi2GetTypesPlatform");
+        assert_eq!(std::ffi::CStr::from_ptr(v()).to_str().unwrap(), "2.0");
+        assert_eq!(std::ffi::CStr::from_ptr(p()).to_str().unwrap(), "default");
+    }
+}
+
+#[test]
+fn instantiate_refuses_bad_arguments_and_logs_why() {
+    let fmi = Fmi::load();
+    let guid = CString::new(aero_fmu::model_description::guid(&helicopter::INFO)).unwrap();
+    let cb = Callbacks { logger: Some(record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: 101 as *mut _ };
+    let name = c"plant".as_ptr();
+    unsafe {
+        assert!((fmi.instantiate)(name, 1, c"{not-a-guid}".as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
+        assert!((fmi.instantiate)(name, 1, std::ptr::null(), std::ptr::null(), &cb, 0, 0).is_null());
+        assert!((fmi.instantiate)(name, 0, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null(), "ME is not declared");
+        assert!((fmi.instantiate)(name, 7, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
+        assert!((fmi.instantiate)(std::ptr::null(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
+        // NULL callbacks and a resource location with %20 are fine: nothing of them is needed.
+        let c = (fmi.instantiate)(name, 1, guid.as_ptr(), c"file:///tmp/a%20b/resources".as_ptr(), std::ptr::null(), 0, 0);
+        assert!(!c.is_null());
+        (fmi.free)(c);
+    }
+    let msgs = messages(101);
+    assert!(msgs.len() >= 5, "{msgs:?}");
+    assert!(msgs.iter().all(|(s, cat, _)| *s == ERROR && cat == "logStatusError"));
+    assert!(msgs[0].2.contains("unknown fmuGUID"));
+    assert!(msgs[2].2.contains("Model Exchange"));
+}
+
+#[test]
+fn a_guid_selects_the_model() {
+    let fmi = Fmi::load();
+    let p = fmi.instantiate_cs("Helicopter2DOF", 102);
+    let c = fmi.instantiate_cs("QuantizedAdaptiveController", 102);
+    assert!(!p.is_null() && !c.is_null());
+    fmi.initialize(p, 0.0);
+    fmi.initialize(c, 0.0);
+    // The same value reference means different variables in the two models.
+    assert!((fmi.get(p, helicopter::THETA1[2]) - 0.0007).abs() < 1e-18);
+    assert_eq!(fmi.get(c, controller::HAT[2]), 0.0007);
+    assert_eq!(fmi.get(c, controller::C[0]), 6.0);
+    unsafe {
+        (fmi.free)(p);
+        (fmi.free)(c);
+    }
+}
+
+#[test]
+fn illegal_calls_return_error_with_a_message_and_leave_the_instance_usable() {
+    let fmi = Fmi::load();
+    let env = 103;
+    let c = fmi.instantiate_cs("Helicopter2DOF", env);
+    unsafe {
+        // NULL component
+        assert_eq!((fmi.do_step)(std::ptr::null_mut(), 0.0, 1e-3, 1), ERROR);
+        assert_eq!((fmi.get_real)(std::ptr::null_mut(), std::ptr::null(), 0, std::ptr::null_mut()), ERROR);
+        // wrong state: doStep before initialization, getReal in Instantiated
+        assert_eq!((fmi.do_step)(c, 0.0, 1e-3, 1), ERROR);
+        let mut x = 0.0;
+        assert_eq!((fmi.get_real)(c, &helicopter::PITCH, 1, &mut x), ERROR);
+        fmi.initialize(c, 0.0);
+        // unknown vr, wrong type, NULL arrays, nvr = 0
+        assert_eq!((fmi.get_real)(c, &9999, 1, &mut x), ERROR);
+        assert_eq!((fmi.get_real)(c, &helicopter::PHI2_PRINTED, 1, &mut x), ERROR);
+        assert_eq!((fmi.get_real)(c, std::ptr::null(), 1, &mut x), ERROR);
+        assert_eq!((fmi.get_real)(c, &helicopter::PITCH, 1, std::ptr::null_mut()), ERROR);
+        assert_eq!((fmi.get_real)(c, std::ptr::null(), 0, std::ptr::null_mut()), OK);
+        // setting an output, a calculated parameter, a fixed parameter after initialization, NaN
+        assert_eq!(fmi.set(c, helicopter::PITCH, 1.0), ERROR);
+        assert_eq!(fmi.set(c, helicopter::BETA11, 1.0), ERROR);
+        assert_eq!(fmi.set(c, helicopter::M, 2.0), ERROR);
+        assert_eq!(fmi.set(c, helicopter::U1, f64::NAN), ERROR);
+        assert_eq!(fmi.set(c, helicopter::U1, f64::INFINITY), ERROR);
+        // a refused multi-value set changes nothing
+        let vrs = [helicopter::U1, helicopter::PITCH];
+        assert_eq!((fmi.set_real)(c, vrs.as_ptr(), 2, [5.0, 1.0].as_ptr()), ERROR);
+        assert_eq!(fmi.get(c, helicopter::U1), 0.0);
+        // bad steps
+        assert_eq!((fmi.do_step)(c, 0.0, 0.0, 1), ERROR);
+        assert_eq!((fmi.do_step)(c, 0.0, -1.0, 1), ERROR);
+        assert_eq!((fmi.do_step)(c, 0.0, f64::NAN, 1), ERROR);
+        assert_eq!((fmi.do_step)(c, 0.5, 1e-3, 1), ERROR, "communication point does not match");
+        // still usable
+        assert_eq!(fmi.set(c, helicopter::U1, 2.0), OK);
+        assert_eq!((fmi.do_step)(c, 0.0, 0.1, 1), OK);
+        assert!(fmi.get(c, helicopter::PITCH_RATE) > 0.0);
+        let mut t = 0.0;
+        assert_eq!((fmi.get_real_status)(c, 2, &mut t), OK);
+        assert_eq!(t, 0.1);
+        (fmi.free)(c);
+    }
+    let msgs = messages(env);
+    let errors: Vec<_> = msgs.iter().filter(|m| m.0 == ERROR).collect();
+    assert_eq!(errors.len(), 16, "{errors:#?}");
+    assert!(errors.iter().all(|m| m.2.starts_with("fmi2")), "messages name the function");
+    assert!(errors.iter().any(|m| m.2.contains("not allowed in state Instantiated")));
+}
+
+#[test]
+fn stop_time_is_enforced() {
+    let fmi = Fmi::load();
+    let c = fmi.instantiate_cs("Helicopter2DOF", 104);
+    unsafe {
+        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 1, 1.0), OK);
+        assert_eq!((fmi.enter_init)(c), OK);
+        assert_eq!((fmi.exit_init)(c), OK);
+        assert_eq!((fmi.do_step)(c, 0.0, 1.0, 1), OK);
+        assert_eq!((fmi.do_step)(c, 1.0, 0.5, 1), ERROR);
+        (fmi.free)(c);
+    }
+}
+
+#[test]
+fn invalid_parameters_are_refused_at_initialization() {
+    let fmi = Fmi::load();
+    let env = 105;
+    let c = fmi.instantiate_cs("QuantizedAdaptiveController", env);
+    unsafe {
+        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((fmi.enter_init)(c), OK);
+        assert_eq!(fmi.set(c, controller::LAMBDA, 1.5), OK);
+        assert_eq!((fmi.exit_init)(c), ERROR);
+        assert!(messages(env).iter().any(|m| m.2.contains("lambda")));
+        assert_eq!(fmi.set(c, controller::LAMBDA, 0.9), OK);
+        assert_eq!((fmi.exit_init)(c), OK);
+        (fmi.free)(c);
+    }
+}
+
+#[test]
+fn a_percent_in_a_message_is_not_a_format() {
+    let fmi = Fmi::load();
+    let env = 106;
+    let c = fmi.instantiate_cs("Helicopter2DOF", env);
+    let cats = [c"%s%n%d".as_ptr()];
+    unsafe {
+        assert_eq!((fmi.set_debug_logging)(c, 1, 1, cats.as_ptr()), ERROR);
+        let good = [c"logEvents".as_ptr()];
+        assert_eq!((fmi.set_debug_logging)(c, 1, 1, good.as_ptr()), OK);
+        (fmi.free)(c);
+    }
+    assert!(messages(env).iter().any(|m| m.2.contains("'%s%n%d'")));
+}
+
+#[test]
+fn reset_returns_to_a_fresh_instance() {
+    let fmi = Fmi::load();
+    let c = fmi.instantiate_cs("QuantizedAdaptiveController", 107);
+    fmi.initialize(c, 0.0);
+    unsafe {
+        assert_eq!(fmi.set(c, controller::PITCH, 0.1), OK);
+        assert_eq!((fmi.do_step)(c, 0.0, 0.01, 1), OK);
+        assert_ne!(fmi.get(c, controller::Z_TRACK), 0.0);
+        assert_eq!((fmi.reset)(c), OK);
+    }
+    fmi.initialize(c, 0.0);
+    assert_eq!(fmi.get(c, controller::Z_TRACK), 0.0);
+    assert_eq!(fmi.get(c, controller::PITCH), 0.0);
+    assert_eq!(fmi.get(c, controller::HAT[0]), 0.322);
+    unsafe { (fmi.free)(c) };
+}

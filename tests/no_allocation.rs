@@ -1,0 +1,71 @@
+//! The doStep / get / set path must not touch the heap: an importer may call it millions of
+//! times, from a real-time context. The FFI functions are called through the rlib here, so the
+//! counting allocator of this test binary sees every allocation they make.
+
+use aero_fmu::ffi::*;
+use aero_fmu::model_description::guid;
+use aero_fmu::models::{controller, helicopter};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::ffi::CString;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn instantiate(info: &aero_fmu::model::ModelInfo) -> Component {
+    let g = CString::new(guid(info)).unwrap();
+    let c = unsafe { fmi2Instantiate(c"x".as_ptr(), 1, g.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0) };
+    assert!(!c.is_null());
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
+    assert_eq!(fmi2EnterInitializationMode(c), 0);
+    assert_eq!(fmi2ExitInitializationMode(c), 0);
+    c
+}
+
+#[test]
+fn closed_loop_steps_do_not_allocate() {
+    let plant = instantiate(&helicopter::INFO);
+    let ctrl = instantiate(&controller::INFO);
+    let plant_out = [helicopter::PITCH, helicopter::YAW, helicopter::PITCH_RATE, helicopter::YAW_RATE];
+    let ctrl_in = [controller::PITCH, controller::YAW, controller::PITCH_RATE, controller::YAW_RATE];
+    let (plant_in, ctrl_out) = ([helicopter::U1, helicopter::U2], controller::U);
+    let mut x = [0.0; 4];
+    let mut u = [0.0; 2];
+    let mut flag = [0];
+    let h = 1e-3;
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for k in 0..12_000 {
+        let t = k as f64 * h;
+        unsafe {
+            assert_eq!(fmi2GetReal(plant, plant_out.as_ptr(), 4, x.as_mut_ptr()), 0);
+            assert_eq!(fmi2SetReal(ctrl, ctrl_in.as_ptr(), 4, x.as_ptr()), 0);
+            assert_eq!(fmi2GetReal(ctrl, ctrl_out.as_ptr(), 2, u.as_mut_ptr()), 0);
+            assert_eq!(fmi2SetReal(plant, plant_in.as_ptr(), 2, u.as_ptr()), 0);
+            assert_eq!(fmi2GetBoolean(ctrl, &controller::EXTERNAL_REFERENCE, 1, flag.as_mut_ptr()), 0);
+        }
+        assert_eq!(fmi2DoStep(plant, t, h, 1), 0);
+        assert_eq!(fmi2DoStep(ctrl, t, h, 1), 0);
+    }
+    let during = ALLOCATIONS.load(Ordering::SeqCst) - before;
+    assert_eq!(during, 0, "{during} heap allocations on the step path");
+    // The loop really ran: at t = 12 s the pitch follows 40° sin(2π·0.05·t).
+    let reference = 40f64.to_radians() * (2.0 * std::f64::consts::PI * 0.05 * 11.999).sin();
+    assert!((x[0] - reference).abs() < 2e-4, "pitch {} vs reference {reference}", x[0]);
+    unsafe {
+        fmi2FreeInstance(plant);
+        fmi2FreeInstance(ctrl);
+    }
+}
