@@ -1,6 +1,7 @@
 //! The `extern "C"` skin: every FMI 2.0 function, with the standard's C types. Each function
 //! only converts its arguments, catches panics, and calls the safe core in `instance.rs`.
 
+use crate::fmu_state::Snapshot;
 use crate::instance::{Instance, allowed};
 use crate::logger::{Logger, LoggerFn};
 use crate::model_description::guid;
@@ -298,38 +299,142 @@ fn not_provided(c: Component, function: &'static str, what: &str) -> c_int {
     with(c, function, |inst| code(inst.fail(function, Status::Error, &format!("not provided: {what}"))))
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetFMUstate(c: Component, _state: *mut FmuState) -> c_int {
-    not_provided(c, "fmi2GetFMUstate", "canGetAndSetFMUstate is false")
-}
+// ---------------------------------------------------------------------------------------------
+// FMU state
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetFMUstate(c: Component, _state: FmuState) -> c_int {
-    not_provided(c, "fmi2SetFMUstate", "canGetAndSetFMUstate is false")
+pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> c_int {
+    const F: &str = "fmi2GetFMUstate";
+    with(c, F, |inst| {
+        if state.is_null() {
+            return null_argument(inst, F, "FMUstate");
+        }
+        // SAFETY: `state` points to the importer's FMUstate variable.
+        let given = unsafe { *state };
+        let reuse = if given.is_null() {
+            None
+        } else {
+            match unsafe { Snapshot::from_ptr(given) } {
+                Some(s) => Some(s),
+                None => return code(inst.fail(F, Status::Error, "*FMUstate is neither NULL nor a state of this FMU")),
+            }
+        };
+        match inst.save_state(reuse) {
+            Ok(Some(fresh)) => {
+                unsafe { *state = Box::into_raw(fresh) as FmuState };
+                code(Status::Ok)
+            }
+            Ok(None) => code(Status::Ok),
+            Err(s) => code(s),
+        }
+    })
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) -> c_int {
-    // Freeing nothing is always fine; there is never a state to free.
-    if state.is_null() || unsafe { (*state).is_null() } {
-        return with(c, "fmi2FreeFMUstate", |_| code(Status::Ok));
+/// The snapshot behind an FMUstate handed in by the importer.
+fn snapshot<'a>(inst: &Instance, function: &str, state: FmuState) -> Result<&'a mut Snapshot, c_int> {
+    if state.is_null() {
+        return Err(null_argument(inst, function, "FMUstate"));
     }
-    not_provided(c, "fmi2FreeFMUstate", "canGetAndSetFMUstate is false")
+    // SAFETY: see Snapshot::from_ptr.
+    unsafe { Snapshot::from_ptr(state) }.ok_or_else(|| code(inst.fail(function, Status::Error, "FMUstate is not a state of this FMU")))
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SerializedFMUstateSize(c: Component, _state: FmuState, _size: *mut usize) -> c_int {
-    not_provided(c, "fmi2SerializedFMUstateSize", "canSerializeFMUstate is false")
+pub extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> c_int {
+    const F: &str = "fmi2SetFMUstate";
+    with(c, F, |inst| match snapshot(inst, F, state) {
+        Ok(snap) => {
+            let snap = snap.clone();
+            outcome(inst.restore_state(F, &snap))
+        }
+        Err(s) => s,
+    })
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SerializeFMUstate(c: Component, _state: FmuState, _bytes: *mut c_char, _size: usize) -> c_int {
-    not_provided(c, "fmi2SerializeFMUstate", "canSerializeFMUstate is false")
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) -> c_int {
+    const F: &str = "fmi2FreeFMUstate";
+    with(c, F, |inst| {
+        // Freeing nothing is a no-op.
+        if state.is_null() || unsafe { (*state).is_null() } {
+            return code(Status::Ok);
+        }
+        match snapshot(inst, F, unsafe { *state }) {
+            Ok(snap) => {
+                snap.retire();
+                drop(unsafe { Box::from_raw(*state as *mut Snapshot) });
+                unsafe { *state = std::ptr::null_mut() };
+                code(Status::Ok)
+            }
+            Err(s) => s,
+        }
+    })
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2DeSerializeFMUstate(c: Component, _bytes: *const c_char, _size: usize, _state: *mut FmuState) -> c_int {
-    not_provided(c, "fmi2DeSerializeFMUstate", "canSerializeFMUstate is false")
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Component, state: FmuState, size: *mut usize) -> c_int {
+    const F: &str = "fmi2SerializedFMUstateSize";
+    with(c, F, |inst| {
+        if size.is_null() {
+            return null_argument(inst, F, "size");
+        }
+        match snapshot(inst, F, state) {
+            Ok(snap) => {
+                unsafe { *size = snap.to_bytes().len() };
+                code(Status::Ok)
+            }
+            Err(s) => s,
+        }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Component, state: FmuState, bytes: *mut c_char, size: usize) -> c_int {
+    const F: &str = "fmi2SerializeFMUstate";
+    with(c, F, |inst| {
+        let snap = match snapshot(inst, F, state) {
+            Ok(s) => s,
+            Err(s) => return s,
+        };
+        let data = snap.to_bytes();
+        if size < data.len() {
+            return code(inst.fail(F, Status::Error, &format!("size {size} is smaller than the {} bytes needed", data.len())));
+        }
+        let Some(out) = (unsafe { slice_mut(bytes as *mut u8, data.len()) }) else { return null_argument(inst, F, "serializedState") };
+        out.copy_from_slice(&data);
+        code(Status::Ok)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, bytes: *const c_char, size: usize, state: *mut FmuState) -> c_int {
+    const F: &str = "fmi2DeSerializeFMUstate";
+    with(c, F, |inst| {
+        if state.is_null() {
+            return null_argument(inst, F, "FMUstate");
+        }
+        let Some(data) = (unsafe { slice(bytes as *const u8, size) }) else { return null_argument(inst, F, "serializedState") };
+        let snap = match Snapshot::from_bytes(data, inst.guid()) {
+            Ok(s) => s,
+            Err(msg) => return code(inst.fail(F, Status::Error, &msg)),
+        };
+        // Checked against this instance's model now, so that fmi2SetFMUstate cannot fail later.
+        if let Err(s) = inst.check_state(F, &snap) {
+            return code(s);
+        }
+        let given = unsafe { *state };
+        if !given.is_null() {
+            match unsafe { Snapshot::from_ptr(given) } {
+                Some(existing) => {
+                    *existing = snap;
+                    return code(Status::Ok);
+                }
+                None => return code(inst.fail(F, Status::Error, "*FMUstate is neither NULL nor a state of this FMU")),
+            }
+        }
+        unsafe { *state = Box::into_raw(Box::new(snap)) as FmuState };
+        code(Status::Ok)
+    })
 }
 
 #[unsafe(no_mangle)]

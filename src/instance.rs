@@ -2,6 +2,7 @@
 //! generic get/set/step calls and a model's equations. Everything here is safe Rust; the
 //! `extern "C"` skin in `ffi.rs` only converts arguments.
 
+use crate::fmu_state::Snapshot;
 use crate::logger::Logger;
 use crate::model::{Model, ModelInfo};
 use crate::status::Status;
@@ -20,6 +21,9 @@ pub enum State {
 }
 
 impl State {
+    pub const ALL: [State; 6] =
+        [State::Instantiated, State::InitializationMode, State::StepComplete, State::StepFailed, State::Terminated, State::Error];
+
     pub fn name(self) -> &'static str {
         match self {
             State::Instantiated => "Instantiated",
@@ -339,5 +343,65 @@ impl Instance {
             self.logger.set_category(c, on);
         }
         Ok(Status::Ok)
+    }
+
+    /// fmi2GetFMUstate: fill `into` (a snapshot handed back by the importer) or a new one.
+    pub fn save_state(&mut self, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {
+        self.check("fmi2GetFMUstate", allowed::ANY)?;
+        self.refresh();
+        let guid = crate::model_description::guid(self.info);
+        let mut fresh = None;
+        let snap = match into {
+            Some(s) => s,
+            None => fresh.insert(Box::new(Snapshot::new(guid))),
+        };
+        snap.guid = guid;
+        snap.state = self.state;
+        snap.time = self.time;
+        snap.stop_time = self.stop_time;
+        snap.values.clear();
+        snap.values.extend_from_slice(self.model.values());
+        snap.hidden.clear();
+        self.model.save_hidden(&mut snap.hidden);
+        Ok(fresh)
+    }
+
+    /// fmi2SetFMUstate and the second half of fmi2DeSerializeFMUstate: checked before anything
+    /// is changed.
+    pub fn restore_state(&mut self, function: &str, snap: &Snapshot) -> Outcome {
+        self.check(function, allowed::ANY)?;
+        self.check_state(function, snap)?;
+        self.model.values_mut().copy_from_slice(&snap.values);
+        self.model.restore_hidden(&snap.hidden);
+        self.state = snap.state;
+        self.time = snap.time;
+        self.stop_time = snap.stop_time;
+        self.parameters_dirty = false;
+        self.outputs_dirty = false;
+        Ok(Status::Ok)
+    }
+
+    /// Does `snap` fit this instance's model?
+    pub fn check_state(&self, function: &str, snap: &Snapshot) -> Result<(), Status> {
+        let guid = crate::model_description::guid(self.info);
+        if snap.guid != guid {
+            return Err(self.fail(function, Status::Error, &format!("the FMU state belongs to another model ({})", snap.guid)));
+        }
+        if snap.values.len() != self.model.values().len() {
+            return Err(self.fail(function, Status::Error, "the FMU state has the wrong number of values"));
+        }
+        if let Err(msg) = self.model.check_hidden(&snap.hidden) {
+            return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {msg}")));
+        }
+        for (v, x) in self.info.variables.iter().zip(&snap.values) {
+            if v.ty == crate::variables::Type::Boolean && *x != 0.0 && *x != 1.0 {
+                return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {} = {x} is not a Boolean", v.name)));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn guid(&self) -> &'static str {
+        crate::model_description::guid(self.info)
     }
 }

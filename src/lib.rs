@@ -7,6 +7,7 @@
 //! the code and modelDescription.xml.
 
 pub mod ffi;
+pub mod fmu_state;
 pub mod instance;
 pub mod logger;
 pub mod model;

@@ -52,4 +52,13 @@ pub trait Model: Send {
 
     /// Advance from `t` to `t + h`. On failure, every value must be as before the call.
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
+
+    /// Append the state that is not in the value array (fmi2GetFMUstate).
+    fn save_hidden(&self, out: &mut Vec<f64>);
+
+    /// Would `hidden`, as made by `save_hidden`, be accepted?
+    fn check_hidden(&self, hidden: &[f64]) -> Result<(), String>;
+
+    /// Take over `hidden`, already checked by `check_hidden`.
+    fn restore_hidden(&mut self, hidden: &[f64]);
 }

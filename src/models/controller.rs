@@ -385,6 +385,21 @@ impl Model for Controller {
         self.set(U_TOTAL, u_total);
         Ok(())
     }
+
+    fn save_hidden(&self, out: &mut Vec<f64>) {
+        out.push(self.initialized as u8 as f64);
+    }
+
+    fn check_hidden(&self, hidden: &[f64]) -> Result<(), String> {
+        match hidden {
+            [f] if *f == 0.0 || *f == 1.0 => Ok(()),
+            _ => Err("expected the initialization flag".into()),
+        }
+    }
+
+    fn restore_hidden(&mut self, hidden: &[f64]) {
+        self.initialized = hidden[0] == 1.0;
+    }
 }
 
 #[cfg(test)]

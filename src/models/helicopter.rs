@@ -245,6 +245,21 @@ impl Model for Helicopter {
         self.next_step = next;
         Ok(())
     }
+
+    fn save_hidden(&self, out: &mut Vec<f64>) {
+        out.push(self.next_step);
+    }
+
+    fn check_hidden(&self, hidden: &[f64]) -> Result<(), String> {
+        match hidden {
+            [h] if h.is_finite() && *h >= 0.0 => Ok(()),
+            _ => Err("expected one non-negative integrator step size".into()),
+        }
+    }
+
+    fn restore_hidden(&mut self, hidden: &[f64]) {
+        self.next_step = hidden[0];
+    }
 }
 
 #[cfg(test)]

@@ -96,6 +96,12 @@ pub struct Fmi {
     pub do_step: unsafe extern "C" fn(Component, f64, f64, c_int) -> c_int,
     pub get_real_status: unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int,
     pub set_debug_logging: unsafe extern "C" fn(Component, c_int, usize, *const *const c_char) -> c_int,
+    pub get_state: unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
+    pub set_state: unsafe extern "C" fn(Component, *mut c_void) -> c_int,
+    pub free_state: unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
+    pub state_size: unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> c_int,
+    pub serialize: unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> c_int,
+    pub deserialize: unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> c_int,
 }
 
 impl Fmi {
@@ -117,6 +123,12 @@ impl Fmi {
                 do_step: lib.get("fmi2DoStep"),
                 get_real_status: lib.get("fmi2GetRealStatus"),
                 set_debug_logging: lib.get("fmi2SetDebugLogging"),
+                get_state: lib.get("fmi2GetFMUstate"),
+                set_state: lib.get("fmi2SetFMUstate"),
+                free_state: lib.get("fmi2FreeFMUstate"),
+                state_size: lib.get("fmi2SerializedFMUstateSize"),
+                serialize: lib.get("fmi2SerializeFMUstate"),
+                deserialize: lib.get("fmi2DeSerializeFMUstate"),
                 lib,
             }
         }
@@ -153,4 +165,68 @@ impl Fmi {
 /// Messages logged for environment `env` so far.
 pub fn messages(env: usize) -> Vec<(c_int, String, String)> {
     LOG.lock().unwrap().iter().filter(|m| m.0 == env).map(|m| (m.1, m.2.clone(), m.3.clone())).collect()
+}
+
+/// The paper's closed loop, both FMUs in one: plant outputs to the controller, u back, step.
+pub struct Loop<'a> {
+    pub fmi: &'a Fmi,
+    pub plant: Component,
+    pub ctrl: Component,
+    pub t: f64,
+}
+
+pub const PLANT_OUT: [u32; 4] = [2, 3, 4, 5];
+pub const CTRL_IN: [u32; 4] = [0, 1, 2, 3];
+pub const CTRL_U: [u32; 2] = [10, 11];
+pub const PLANT_U: [u32; 2] = [0, 1];
+
+impl<'a> Loop<'a> {
+    pub fn new(fmi: &'a Fmi, env: usize, l: f64) -> Loop<'a> {
+        let plant = fmi.instantiate_cs("Helicopter2DOF", env);
+        let ctrl = fmi.instantiate_cs("QuantizedAdaptiveController", env);
+        unsafe {
+            assert_eq!((fmi.setup)(plant, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!((fmi.setup)(ctrl, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!((fmi.enter_init)(plant), OK);
+            assert_eq!((fmi.enter_init)(ctrl), OK);
+            let l_vrs = [53u32, 54];
+            assert_eq!((fmi.set_real)(ctrl, l_vrs.as_ptr(), 2, [l, l].as_ptr()), OK);
+            assert_eq!((fmi.exit_init)(plant), OK);
+            assert_eq!((fmi.exit_init)(ctrl), OK);
+        }
+        Loop { fmi, plant, ctrl, t: 0.0 }
+    }
+
+    pub fn step(&mut self, h: f64) {
+        let mut x = [0.0; 4];
+        let mut u = [0.0; 2];
+        unsafe {
+            assert_eq!((self.fmi.get_real)(self.plant, PLANT_OUT.as_ptr(), 4, x.as_mut_ptr()), OK);
+            assert_eq!((self.fmi.set_real)(self.ctrl, CTRL_IN.as_ptr(), 4, x.as_ptr()), OK);
+            assert_eq!((self.fmi.get_real)(self.ctrl, CTRL_U.as_ptr(), 2, u.as_mut_ptr()), OK);
+            assert_eq!((self.fmi.set_real)(self.plant, PLANT_U.as_ptr(), 2, u.as_ptr()), OK);
+            assert_eq!((self.fmi.do_step)(self.plant, self.t, h, 1), OK);
+            assert_eq!((self.fmi.do_step)(self.ctrl, self.t, h, 1), OK);
+        }
+        self.t += h;
+    }
+
+    /// Every Real of both instances, for bit-wise comparison.
+    pub fn snapshot(&self) -> Vec<u64> {
+        let mut out = Vec::new();
+        for (c, n) in [(self.plant, 19u32), (self.ctrl, 64)] {
+            let vrs: Vec<u32> = (0..n).filter(|vr| !(c == self.plant && *vr == 17) && !(c == self.ctrl && *vr >= 64)).collect();
+            let mut v = vec![0.0; vrs.len()];
+            assert_eq!(unsafe { (self.fmi.get_real)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }, OK);
+            out.extend(v.iter().map(|x| x.to_bits()));
+        }
+        out
+    }
+
+    pub fn free(self) {
+        unsafe {
+            (self.fmi.free)(self.plant);
+            (self.fmi.free)(self.ctrl);
+        }
+    }
 }

@@ -1,0 +1,194 @@
+//! FMU state: a snapshot of everything an instance needs to continue bit-identically (the
+//! state machine's state, time, stop time, every value, and each model's hidden state such as
+//! the integrator's next step size), and its self-describing byte form.
+//!
+//! Bytes (little-endian): magic "AEROFMUS", format version u32, GUID length u32 + GUID,
+//! payload length u64, payload, FNV-1a 64 checksum of everything before it. Hand-written rather
+//! than a serde format: the layout is a dozen fields, and every field is validated on the way in.
+
+use crate::instance::State;
+
+const MAGIC: &[u8; 8] = b"AEROFMUS";
+const VERSION: u32 = 1;
+/// Guards fmi2SetFMUstate against pointers that are not snapshots.
+const LIVE: u64 = 0x534E_4150_5348_4F54; // "SNAPSHOT"
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    live: u64,
+    pub guid: &'static str,
+    pub state: State,
+    pub time: f64,
+    pub stop_time: Option<f64>,
+    pub values: Vec<f64>,
+    pub hidden: Vec<f64>,
+}
+
+impl Snapshot {
+    pub fn new(guid: &'static str) -> Self {
+        Snapshot { live: LIVE, guid, state: State::Instantiated, time: 0.0, stop_time: None, values: Vec::new(), hidden: Vec::new() }
+    }
+
+    /// # Safety
+    /// `ptr` must be NULL or a pointer made by `Box::into_raw` on a `Snapshot` not yet freed.
+    pub unsafe fn from_ptr<'a>(ptr: *mut core::ffi::c_void) -> Option<&'a mut Snapshot> {
+        let s = ptr as *mut Snapshot;
+        if s.is_null() || !s.is_aligned() {
+            return None;
+        }
+        let s = unsafe { &mut *s };
+        (s.live == LIVE).then_some(s)
+    }
+
+    pub fn retire(&mut self) {
+        self.live = 0;
+    }
+
+    fn payload(&self, out: &mut Vec<u8>) {
+        out.push(state_code(self.state));
+        out.extend_from_slice(&self.time.to_le_bytes());
+        out.push(self.stop_time.is_some() as u8);
+        out.extend_from_slice(&self.stop_time.unwrap_or(0.0).to_le_bytes());
+        for list in [&self.values, &self.hidden] {
+            out.extend_from_slice(&(list.len() as u32).to_le_bytes());
+            for x in list.iter() {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+    }
+
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut payload = Vec::new();
+        self.payload(&mut payload);
+        let mut out = Vec::with_capacity(payload.len() + 80);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&(self.guid.len() as u32).to_le_bytes());
+        out.extend_from_slice(self.guid.as_bytes());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        let sum = fnv1a_64(&out);
+        out.extend_from_slice(&sum.to_le_bytes());
+        out
+    }
+
+    /// Parse bytes made by `to_bytes` for the model with `guid`; anything else is refused with
+    /// the reason.
+    pub fn from_bytes(bytes: &[u8], guid: &'static str) -> Result<Snapshot, String> {
+        if bytes.len() < 8 + 8 {
+            return Err(format!("{} bytes are too few for an FMU state", bytes.len()));
+        }
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        if fnv1a_64(body).to_le_bytes() != sum {
+            return Err("checksum mismatch: the bytes are truncated or corrupted".into());
+        }
+        let mut r = Reader(body);
+        if r.take(8)? != MAGIC {
+            return Err("not an FMU state of aero-fmu (bad magic)".into());
+        }
+        let version = r.u32()?;
+        if version != VERSION {
+            return Err(format!("FMU state format version {version}; this binary reads version {VERSION}"));
+        }
+        let n = r.u32()? as usize;
+        let theirs = r.take(n)?;
+        if theirs != guid.as_bytes() {
+            return Err(format!("FMU state of another model ({}), this instance is {guid}", String::from_utf8_lossy(theirs)));
+        }
+        let len = r.u64()? as usize;
+        if len != r.0.len() {
+            return Err(format!("payload length {len} does not match the {} bytes present", r.0.len()));
+        }
+        let state = state_from_code(r.u8()?).ok_or("invalid state code")?;
+        let time = r.f64()?;
+        let stop_defined = r.u8()?;
+        let stop = r.f64()?;
+        let values = r.f64s()?;
+        let hidden = r.f64s()?;
+        if !r.0.is_empty() || stop_defined > 1 {
+            return Err("malformed payload".into());
+        }
+        if !time.is_finite() || values.iter().any(|v| !v.is_finite()) {
+            return Err("non-finite time or value".into());
+        }
+        Ok(Snapshot { live: LIVE, guid, state, time, stop_time: (stop_defined == 1).then_some(stop), values, hidden })
+    }
+}
+
+struct Reader<'a>(&'a [u8]);
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        if n > self.0.len() {
+            return Err("unexpected end of the FMU state bytes".into());
+        }
+        let (head, tail) = self.0.split_at(n);
+        self.0 = tail;
+        Ok(head)
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    fn f64s(&mut self) -> Result<Vec<f64>, String> {
+        let n = self.u32()? as usize;
+        if n > self.0.len() / 8 {
+            return Err("value count exceeds the bytes present".into());
+        }
+        (0..n).map(|_| self.f64()).collect()
+    }
+}
+
+fn state_code(s: State) -> u8 {
+    (s as u32).trailing_zeros() as u8
+}
+
+fn state_from_code(c: u8) -> Option<State> {
+    State::ALL.into_iter().find(|s| state_code(*s) == c)
+}
+
+fn fnv1a_64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf29ce484222325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100000001b3))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Snapshot {
+        Snapshot { state: State::StepComplete, time: 1.25, stop_time: Some(50.0), values: vec![1.0, -2.5, 3.0], hidden: vec![1e-3], ..Snapshot::new("{guid}") }
+    }
+
+    #[test]
+    fn round_trip() {
+        let s = sample();
+        assert_eq!(Snapshot::from_bytes(&s.to_bytes(), "{guid}").unwrap(), s);
+    }
+
+    #[test]
+    fn every_truncation_and_every_flipped_byte_is_refused() {
+        let bytes = sample().to_bytes();
+        for n in 0..bytes.len() {
+            assert!(Snapshot::from_bytes(&bytes[..n], "{guid}").is_err(), "truncated to {n}");
+        }
+        for i in 0..bytes.len() {
+            let mut b = bytes.clone();
+            b[i] ^= 0x5a;
+            assert!(Snapshot::from_bytes(&b, "{guid}").is_err(), "byte {i} corrupted");
+        }
+    }
+
+    #[test]
+    fn foreign_model_is_refused() {
+        let err = Snapshot::from_bytes(&sample().to_bytes(), "{other}").unwrap_err();
+        assert!(err.contains("another model"));
+    }
+}
