@@ -7,5 +7,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/build/setup-venv.sh"
 "$root/build/package.sh"
 cd "$root"
+# `cargo test` does not rebuild the cdylib that the FFI tests load; build it first.
+cargo build --workspace --quiet
 cargo test --workspace
 "$root/.venv/bin/python" -m pytest tests/python -q "$@"

@@ -22,14 +22,12 @@ from __future__ import annotations
 
 import atexit
 import concurrent.futures
-import ctypes
 import math
 import multiprocessing
 import os
 import queue as _queue
 import shutil
 import tempfile
-from dataclasses import dataclass
 from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -53,28 +51,18 @@ class FMUError(RuntimeError):
     """An FMI call returned something other than fmi2OK."""
 
 
-@dataclass(frozen=True)
 class ExtractedFMU:
     """An FMU unzipped once, with its model description; reused by every run in a process."""
-    path: str
-    unzipdir: str
-    model_description: object
+
+    def __init__(self, path: str, unzipdir: str, model_description):
+        self.path, self.unzipdir, self.model_description = path, unzipdir, model_description
+        self._by_name = {v.name: v for v in model_description.modelVariables}
 
     def variable(self, name: str):
         try:
             return self._by_name[name]
         except KeyError:
             raise KeyError(f"{self.model_description.modelName} has no variable {name!r}") from None
-
-    @property
-    def _by_name(self) -> dict:
-        # cached on first use; the dataclass is frozen, so bypass __setattr__
-        try:
-            return self.__dict__["_vars"]
-        except KeyError:
-            d = {v.name: v for v in self.model_description.modelVariables}
-            object.__setattr__(self, "_vars", d)
-            return d
 
     def names(self, causality: str | None = None) -> list[str]:
         return [v.name for v in self.model_description.modelVariables
@@ -158,7 +146,8 @@ class Slave:
         # calling them skips fmpy's per-call wrapper and list conversions.
         dll = self._slave.dll
         self._c = self._slave.component
-        self._get_real, self._set_real, self._do_step = dll.fmi2GetReal, dll.fmi2SetReal, dll.fmi2DoStep
+        self._get_real, self._set_real = dll.fmi2GetReal, dll.fmi2SetReal
+        self._do_step = dll.fmi2DoStep
 
     # --- convenience (not for the hot path) -------------------------------------------------
     def set_value(self, name: str, value):
@@ -174,17 +163,19 @@ class Slave:
             self._slave.setString(vr, [str(value)])
 
     def get_values(self, names: Sequence[str]) -> dict:
+        getters = {"Real": self._slave.getReal, "Boolean": self._slave.getBoolean,
+                   "Integer": self._slave.getInteger, "Enumeration": self._slave.getInteger,
+                   "String": self._slave.getString}
         out = {}
         for name in names:
             v = self.fmu.variable(name)
-            getter = {"Real": self._slave.getReal, "Boolean": self._slave.getBoolean}.get(
-                v.type, self._slave.getInteger)
-            out[name] = getter([v.valueReference])[0]
+            out[name] = getters[v.type]([v.valueReference])[0]
         return out
 
     # --- hot path -------------------------------------------------------------------------
     def vrs(self, names: Sequence[str]):
-        return (fmi2ValueReference * len(names))(*(self.fmu.variable(n).valueReference for n in names))
+        refs = [self.fmu.variable(n).valueReference for n in names]
+        return (fmi2ValueReference * len(refs))(*refs)
 
     def get(self, vr, n: int, buf):
         status = self._get_real(self._c, vr, n, buf)
@@ -271,10 +262,10 @@ def run_closed_loop(plant_fmu, ctrl_fmu, stop_time: float = 50.0, step: float = 
     plant_fmu, ctrl_fmu = open_fmu(plant_fmu), open_fmu(ctrl_fmu)
     n = _n_steps(stop_time, step)
     outputs = list(outputs)
-    plant_outputs = set(plant_fmu.names("output"))
+    plant_outputs, plant_names = set(plant_fmu.names("output")), set(plant_fmu.names())
     ctrl_names = set(ctrl_fmu.names())
-    from_plant = [o for o in outputs if o in plant_outputs or
-                  (o not in ctrl_names and o in set(plant_fmu.names()))]
+    from_plant = [o for o in outputs
+                  if o in plant_outputs or (o not in ctrl_names and o in plant_names)]
     from_ctrl = [o for o in outputs if o not in from_plant]
     for o in from_ctrl:
         ctrl_fmu.variable(o)                      # fail early on a misspelt name

@@ -15,7 +15,6 @@ Run from the repository root:  .venv/bin/python -m experiment.run   (or experime
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time

@@ -203,6 +203,10 @@ pub extern "C" fn fmi2Reset(c: Component) -> c_int {
 /// Shared by the typed getters: validate the arrays, read as f64, convert each element.
 unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, out: *mut T, conv: fn(f64) -> T) -> c_int {
     with(c, function, |inst| {
+        // Checked here too, so that a call with nvr = 0 obeys the state machine as well.
+        if let Err(s) = inst.check(function, allowed::GET) {
+            return code(s);
+        }
         let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
         let Some(out) = (unsafe { slice_mut(out, n) }) else { return null_argument(inst, function, "value") };
         // Read in chunks into a stack buffer: no heap allocation on this path.
@@ -223,6 +227,9 @@ unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *con
 /// chunks of 64; a refused chunk leaves the earlier chunks written.
 unsafe fn set_values<T: Copy>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, values: *const T, conv: fn(T) -> f64) -> c_int {
     with(c, function, |inst| {
+        if let Err(s) = inst.check(function, allowed::SET) {
+            return code(s);
+        }
         let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
         let Some(values) = (unsafe { slice(values, n) }) else { return null_argument(inst, function, "value") };
         let mut buf = [0.0f64; 64];

@@ -15,7 +15,21 @@ pub fn library_path() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let dir = exe.parent().unwrap().parent().unwrap();
     let p = dir.join("libaero_fmu.so");
-    assert!(p.exists(), "{} not built", p.display());
+    assert!(p.exists(), "{} not built: run `cargo build` first", p.display());
+    // `cargo test` does not rebuild the cdylib: refuse to test an old one.
+    let built = std::fs::metadata(&p).unwrap().modified().unwrap();
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut stack = vec![src];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(d).unwrap() {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_dir() {
+                stack.push(e.path());
+            } else {
+                assert!(e.metadata().unwrap().modified().unwrap() <= built, "{} is older than {}: run `cargo build` before `cargo test`", p.display(), e.path().display());
+            }
+        }
+    }
     p
 }
 

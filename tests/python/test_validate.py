@@ -1,7 +1,9 @@
-"""fmpy's validator (schema, ModelStructure, start values, causality/variability, units)."""
+"""fmpy.validation.validate_fmu (schema, ModelStructure, start values, causality/variability,
+units) and the interface contract the master relies on."""
 import os
 
 import fmpy
+from fmpy.validation import validate_fmu
 import pytest
 
 from experiment import cosim
@@ -9,7 +11,7 @@ from experiment import cosim
 
 @pytest.mark.parametrize("name", [cosim.PLANT_FILE, cosim.CONTROLLER_FILE])
 def test_validate_fmu(fmu_dir, name):
-    problems = fmpy.validate_fmu(os.path.join(fmu_dir, name))
+    problems = validate_fmu(os.path.join(fmu_dir, name))
     assert problems == [], "\n".join(problems)
 
 

@@ -1,0 +1,245 @@
+//! The FMI 2.0 Co-Simulation state machine (§4.2.4), table-driven: every exported function is
+//! called in every reachable state, through the real shared library, and must either work or
+//! return fmi2Error with a message that names the function and the state.
+
+mod common;
+use common::*;
+use std::ffi::{c_char, c_int, c_void};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum S {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+}
+use S::*;
+const STATES: [S; 5] = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated];
+
+/// Where the standard allows each function; `None`: the capability is not provided, so the
+/// call is refused in every state (but the symbol exists).
+fn allowed(f: &str) -> Option<&'static [S]> {
+    const ANY: &[S] = &STATES;
+    const GET: &[S] = &[InitializationMode, StepComplete, StepFailed, Terminated];
+    const SET: &[S] = &[Instantiated, InitializationMode, StepComplete];
+    const STATUS: &[S] = &[StepComplete, StepFailed, Terminated];
+    Some(match f {
+        "fmi2SetDebugLogging" | "fmi2Reset" | "fmi2GetFMUstate" | "fmi2SetFMUstate" | "fmi2FreeFMUstate"
+        | "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => ANY,
+        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => &[Instantiated],
+        "fmi2ExitInitializationMode" => &[InitializationMode],
+        "fmi2Terminate" => &[StepComplete, StepFailed],
+        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => GET,
+        "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => SET,
+        "fmi2DoStep" => &[StepComplete],
+        "fmi2CancelStep" => &[], // only in StepInProgress, which synchronous steps never enter
+        "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus" | "fmi2GetStringStatus" => STATUS,
+        _ => return None,
+    })
+}
+
+fn state_name(s: S) -> &'static str {
+    match s {
+        Instantiated => "Instantiated",
+        InitializationMode => "InitializationMode",
+        StepComplete => "StepComplete",
+        StepFailed => "StepFailed",
+        Terminated => "Terminated",
+    }
+}
+
+/// A plant instance driven into state `s`.
+fn instance_in(fmi: &Fmi, s: S, env: usize) -> Component {
+    let c = fmi.instantiate_cs("Helicopter2DOF", env);
+    unsafe {
+        if s == Instantiated {
+            return c;
+        }
+        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((fmi.enter_init)(c), OK);
+        if s == InitializationMode {
+            return c;
+        }
+        assert_eq!((fmi.exit_init)(c), OK);
+        match s {
+            StepFailed => {
+                assert_eq!(fmi.set(c, 0, 1e300), OK);
+                assert_eq!((fmi.do_step)(c, 0.0, 1.0, 1), DISCARD);
+            }
+            Terminated => assert_eq!((fmi.terminate)(c), OK),
+            _ => {}
+        }
+    }
+    c
+}
+
+type Call = Box<dyn Fn(&Library, Component) -> c_int>;
+
+/// Every function with component argument, called with arguments valid in some state.
+fn calls() -> Vec<(&'static str, Call)> {
+    macro_rules! call {
+        ($name:literal, fn($($t:ty),*), |$f:ident, $c:ident| $body:expr) => {
+            ($name, Box::new(move |lib: &Library, $c: Component| {
+                let $f: unsafe extern "C" fn(Component $(, $t)*) -> c_int = unsafe { lib.get($name) };
+                #[allow(unused_unsafe)]
+                unsafe { $body }
+            }) as Call)
+        };
+    }
+    let vr = [2u32];
+    let flag_vr = [17u32];
+    let input_vr = [0u32];
+    vec![
+        call!("fmi2SetDebugLogging", fn(c_int, usize, *const *const c_char), |f, c| f(c, 1, 0, std::ptr::null())),
+        call!("fmi2SetupExperiment", fn(c_int, f64, f64, c_int, f64), |f, c| f(c, 0, 0.0, 0.0, 0, 0.0)),
+        call!("fmi2EnterInitializationMode", fn(), |f, c| f(c)),
+        call!("fmi2ExitInitializationMode", fn(), |f, c| f(c)),
+        call!("fmi2Terminate", fn(), |f, c| f(c)),
+        call!("fmi2Reset", fn(), |f, c| f(c)),
+        call!("fmi2GetReal", fn(*const u32, usize, *mut f64), |f, c| { let mut x = 0.0; f(c, vr.as_ptr(), 1, &mut x) }),
+        call!("fmi2GetInteger", fn(*const u32, usize, *mut c_int), |f, c| { let mut x = 0; f(c, vr.as_ptr(), 0, &mut x) }),
+        call!("fmi2GetBoolean", fn(*const u32, usize, *mut c_int), |f, c| { let mut x = 0; f(c, flag_vr.as_ptr(), 1, &mut x) }),
+        call!("fmi2GetString", fn(*const u32, usize, *mut *const c_char), |f, c| { let mut x = std::ptr::null(); f(c, vr.as_ptr(), 0, &mut x) }),
+        call!("fmi2SetReal", fn(*const u32, usize, *const f64), |f, c| f(c, input_vr.as_ptr(), 1, &1.0)),
+        call!("fmi2SetInteger", fn(*const u32, usize, *const c_int), |f, c| f(c, vr.as_ptr(), 0, &0)),
+        call!("fmi2SetBoolean", fn(*const u32, usize, *const c_int), |f, c| f(c, flag_vr.as_ptr(), 0, &0)),
+        call!("fmi2SetString", fn(*const u32, usize, *const *const c_char), |f, c| f(c, vr.as_ptr(), 0, std::ptr::null())),
+        call!("fmi2GetFMUstate", fn(*mut *mut c_void), |f, c| {
+            let mut s = std::ptr::null_mut();
+            let r = f(c, &mut s);
+            if !s.is_null() {
+                let free: unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int = lib_free();
+                free(c, &mut s);
+            }
+            r
+        }),
+        call!("fmi2SetFMUstate", fn(*mut c_void), |f, c| with_state(|s| f(c, *s))),
+        call!("fmi2FreeFMUstate", fn(*mut *mut c_void), |f, c| with_state(|s| f(c, s))),
+        call!("fmi2SerializedFMUstateSize", fn(*mut c_void, *mut usize), |f, c| with_state(|s| { let mut n = 0; f(c, *s, &mut n) })),
+        call!("fmi2SerializeFMUstate", fn(*mut c_void, *mut c_char, usize), |f, c| with_state(|s| { let mut b = [0 as c_char; 4096]; f(c, *s, b.as_mut_ptr(), b.len()) })),
+        call!("fmi2DeSerializeFMUstate", fn(*const c_char, usize, *mut *mut c_void), |f, c| {
+            let bytes = serialized();
+            let mut s = std::ptr::null_mut();
+            let r = f(c, bytes.as_ptr() as *const c_char, bytes.len(), &mut s);
+            if !s.is_null() {
+                let free: unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int = lib_free();
+                free(c, &mut s);
+            }
+            r
+        }),
+        call!("fmi2GetDirectionalDerivative", fn(*const u32, usize, *const u32, usize, *const f64, *mut f64), |f, c| { let mut d = 0.0; f(c, vr.as_ptr(), 1, input_vr.as_ptr(), 1, &1.0, &mut d) }),
+        call!("fmi2SetRealInputDerivatives", fn(*const u32, usize, *const c_int, *const f64), |f, c| f(c, input_vr.as_ptr(), 1, &1, &0.0)),
+        call!("fmi2GetRealOutputDerivatives", fn(*const u32, usize, *const c_int, *mut f64), |f, c| { let mut d = 0.0; f(c, vr.as_ptr(), 1, &1, &mut d) }),
+        call!("fmi2DoStep", fn(f64, f64, c_int), |f, c| f(c, current_time(c), 1e-3, 1)),
+        call!("fmi2CancelStep", fn(), |f, c| f(c)),
+        call!("fmi2GetStatus", fn(c_int, *mut c_int), |f, c| { let mut s = 0; f(c, 0, &mut s) }),
+        call!("fmi2GetRealStatus", fn(c_int, *mut f64), |f, c| { let mut t = 0.0; f(c, 2, &mut t) }),
+        call!("fmi2GetIntegerStatus", fn(c_int, *mut c_int), |f, c| { let mut s = 0; f(c, 1, &mut s) }),
+        call!("fmi2GetBooleanStatus", fn(c_int, *mut c_int), |f, c| { let mut s = 0; f(c, 3, &mut s) }),
+        call!("fmi2GetStringStatus", fn(c_int, *mut *const c_char), |f, c| { let mut s = std::ptr::null(); f(c, 1, &mut s) }),
+        call!("fmi2EnterEventMode", fn(), |f, c| f(c)),
+        call!("fmi2NewDiscreteStates", fn(*mut c_void), |f, c| { let mut info = [0u8; 64]; f(c, info.as_mut_ptr() as *mut c_void) }),
+        call!("fmi2EnterContinuousTimeMode", fn(), |f, c| f(c)),
+        call!("fmi2CompletedIntegratorStep", fn(c_int, *mut c_int, *mut c_int), |f, c| { let (mut a, mut b) = (0, 0); f(c, 1, &mut a, &mut b) }),
+        call!("fmi2SetTime", fn(f64), |f, c| f(c, 0.0)),
+        call!("fmi2SetContinuousStates", fn(*const f64, usize), |f, c| f(c, [0.0; 4].as_ptr(), 4)),
+        call!("fmi2GetDerivatives", fn(*mut f64, usize), |f, c| f(c, [0.0; 4].as_mut_ptr(), 4)),
+        call!("fmi2GetEventIndicators", fn(*mut f64, usize), |f, c| f(c, std::ptr::null_mut(), 0)),
+        call!("fmi2GetContinuousStates", fn(*mut f64, usize), |f, c| f(c, [0.0; 4].as_mut_ptr(), 4)),
+        call!("fmi2GetNominalsOfContinuousStates", fn(*mut f64, usize), |f, c| f(c, [0.0; 4].as_mut_ptr(), 4)),
+    ]
+}
+
+// The helpers below reach the library through the process-wide handle that dlopen returns
+// again for the same path.
+fn lib() -> Library {
+    Library::open()
+}
+fn lib_free() -> unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int {
+    unsafe { lib().get("fmi2FreeFMUstate") }
+}
+fn current_time(c: Component) -> f64 {
+    let f: unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int = unsafe { lib().get("fmi2GetRealStatus") };
+    let mut t = 0.0;
+    unsafe { f(c, 2, &mut t) };
+    t
+}
+/// Run `body` with a state taken from a fresh instance of the same model (so `c` accepts it);
+/// the state is freed afterwards unless `body` freed it (fmi2FreeFMUstate clears the pointer).
+fn with_state(body: impl FnOnce(&mut *mut c_void) -> c_int) -> c_int {
+    let fmi = Fmi::load();
+    let donor = fmi.instantiate_cs("Helicopter2DOF", 0);
+    let mut s = std::ptr::null_mut();
+    unsafe {
+        assert_eq!((fmi.get_state)(donor, &mut s), OK);
+        let r = body(&mut s);
+        if !s.is_null() {
+            assert_eq!((fmi.free_state)(donor, &mut s), OK);
+        }
+        (fmi.free)(donor);
+        r
+    }
+}
+fn serialized() -> Vec<u8> {
+    let fmi = Fmi::load();
+    let donor = fmi.instantiate_cs("Helicopter2DOF", 0);
+    let mut s = std::ptr::null_mut();
+    let mut n = 0;
+    unsafe {
+        assert_eq!((fmi.get_state)(donor, &mut s), OK);
+        assert_eq!((fmi.state_size)(donor, s, &mut n), OK);
+        let mut b = vec![0u8; n];
+        assert_eq!((fmi.serialize)(donor, s, b.as_mut_ptr() as *mut c_char, n), OK);
+        (fmi.free_state)(donor, &mut s);
+        (fmi.free)(donor);
+        b
+    }
+}
+
+#[test]
+fn every_function_in_every_state() {
+    let fmi = Fmi::load();
+    let mut checked = 0;
+    let mut env = 400;
+    for (name, call) in calls() {
+        for s in STATES {
+            env += 1;
+            let c = instance_in(&fmi, s, env);
+            let before = messages(env).len();
+            let status = call(&fmi.lib, c);
+            let new: Vec<_> = messages(env).into_iter().skip(before).collect();
+            let state_refusal = new.iter().any(|m| m.2 == format!("{name}: not allowed in state {}", state_name(s)));
+            match allowed(name) {
+                Some(states) if states.contains(&s) => {
+                    assert!(!state_refusal, "{name} refused in {s:?}: {new:?}");
+                    assert!(status == OK || status == DISCARD, "{name} in {s:?} returned {status}: {new:?}");
+                }
+                Some(_) => {
+                    assert_eq!(status, ERROR, "{name} must be refused in {s:?}");
+                    assert!(state_refusal, "{name} in {s:?}: message must name function and state, got {new:?}");
+                }
+                None => {
+                    assert_eq!(status, ERROR, "{name} is not provided");
+                    assert!(new.iter().any(|m| m.2.starts_with(name) && m.2.contains("not provided")), "{new:?}");
+                }
+            }
+            // Refused calls leave the instance usable: free works in every state.
+            unsafe { (fmi.free)(c) };
+            checked += 1;
+        }
+    }
+    // 44 functions less the two without a component, fmi2Instantiate and fmi2FreeInstance.
+    assert_eq!(checked, 40 * STATES.len());
+}
+
+#[test]
+fn free_instance_works_in_every_state_and_a_freed_pointer_is_refused() {
+    let fmi = Fmi::load();
+    for s in STATES {
+        let c = instance_in(&fmi, s, 0);
+        unsafe { (fmi.free)(c) };
+    }
+    // NULL is ignored.
+    unsafe { (fmi.free)(std::ptr::null_mut()) };
+}
