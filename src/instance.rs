@@ -179,6 +179,13 @@ impl Instance {
         for (o, &vr) in out.iter_mut().zip(vrs) {
             *o = values[vr as usize];
         }
+        // Finite inputs far outside the physical range (say 1e300 rad) can overflow an output;
+        // say so rather than hand a NaN or Inf to the importer's solver.
+        if let Some(&vr) = vrs.iter().find(|&&vr| !values[vr as usize].is_finite()) {
+            let v = &self.info.variables[vr as usize];
+            return Err(self.fail(function, Status::Error, &format!(
+                "{} is not finite ({}) for the current inputs and parameters", v.name, values[vr as usize])));
+        }
         Ok(Status::Ok)
     }
 

@@ -6,6 +6,7 @@
 //! Usage: aero-fmu-package [--lib PATH] [--out DIR] [--descriptions DIR]
 
 mod documentation;
+mod ssp;
 
 use aero_fmu::model_description::model_description;
 use aero_fmu::models;
@@ -49,6 +50,10 @@ fn run() -> Result<(), String> {
         write_fmu(&path, info.model_identifier, &xml, &binary, &documentation::index_html(info))?;
         println!("wrote {}", path.display());
     }
+    let fmu = |info: &aero_fmu::model::ModelInfo| std::fs::read(out.join(format!("{}.fmu", info.model_identifier))).map_err(|e| e.to_string());
+    let ssp_path = out.join("HelicopterLoop.ssp");
+    ssp::write_ssp(&ssp_path, &fmu(&models::helicopter::INFO)?, &fmu(&models::controller::INFO)?)?;
+    println!("wrote {}", ssp_path.display());
     Ok(())
 }
 
