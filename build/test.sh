@@ -1,16 +1,11 @@
 #!/usr/bin/env bash
 # Every test: the Rust suite (unit, FFI through the real shared library, modelDescription
-# freshness) and the Python suite (fmpy validation, plant vs scipy, closed loop vs the
-# independent reference, the main job).
+# freshness, the fmi crate as importer), valgrind memcheck of the FFI suite, and the Python
+# suite (fmpy validation, plant vs scipy, closed loop vs the independent reference, libcosim,
+# the main job).
 set -euo pipefail
-if ! command -v valgrind >/dev/null; then
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    apt-get update -qq && apt-get install -y -qq valgrind >/dev/null
-  else
-    echo "valgrind is needed for the memory tests: apt-get install valgrind" >&2; exit 1
-  fi
-fi
 root="$(cd "$(dirname "$0")/.." && pwd)"
+"$root/build/system-deps.sh"
 "$root/build/setup-venv.sh"
 "$root/build/package.sh"
 cd "$root"
