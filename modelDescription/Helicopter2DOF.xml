@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{1b80a379-ff70-8517-865c-598d0f880f87}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{d30a63df-6a5e-7395-3ce6-8a857a75ed7e}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="Helicopter2DOF" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
+  <CoSimulation modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="rad">
       <BaseUnit rad="1"/>
@@ -9,6 +10,10 @@
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="deg/s" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit s="-2" rad="1"/>
+      <DisplayUnit name="deg/s2" factor="57.29577951308232"/>
     </Unit>
     <Unit name="V">
       <BaseUnit kg="1" m="2" s="-3" A="-1"/>
@@ -131,14 +136,32 @@
     <ScalarVariable name="beta22" valueReference="27" description="β2,2 = K_yy/I_y, eq. (7)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
+    <ScalarVariable name="der(pitch)" valueReference="28" description="dx1/dt = x3, eq. (3)" causality="local" variability="continuous">
+      <Real derivative="3" unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(yaw)" valueReference="29" description="dx2/dt = x4, eq. (3)" causality="local" variability="continuous">
+      <Real derivative="4" unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(pitch_rate)" valueReference="30" description="dx3/dt = phi1' theta1 + beta11 u1 + beta12 u2, eq. (3)" causality="local" variability="continuous">
+      <Real derivative="5" unit="rad/s2"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(yaw_rate)" valueReference="31" description="dx4/dt = phi2' theta2 - beta21 u1 + beta22 u2, eq. (3); depends on yaw only with phi2_printed" causality="local" variability="continuous">
+      <Real derivative="6" unit="rad/s2"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies=""/>
-      <Unknown index="4" dependencies=""/>
-      <Unknown index="5" dependencies=""/>
-      <Unknown index="6" dependencies=""/>
+      <Unknown index="3" dependencies="3"/>
+      <Unknown index="4" dependencies="4"/>
+      <Unknown index="5" dependencies="5"/>
+      <Unknown index="6" dependencies="6"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="29" dependencies="5"/>
+      <Unknown index="30" dependencies="6"/>
+      <Unknown index="31" dependencies="1 2 3 5 6"/>
+      <Unknown index="32" dependencies="1 2 3 4 5 6"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="20"/>
       <Unknown index="21"/>
@@ -149,6 +172,10 @@
       <Unknown index="26"/>
       <Unknown index="27"/>
       <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QuantizedAdaptiveController" guid="{88fc35f2-7df0-3318-e3d6-c7a2f8851e7d}" description="Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="QuantizedAdaptiveController" guid="{4cdf5c35-9405-bcd8-64fe-69cdd67ae861}" description="Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
+  <ModelExchange modelIdentifier="QuantizedAdaptiveController" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="QuantizedAdaptiveController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -19,6 +20,15 @@
     </Unit>
     <Unit name="V2.s">
       <BaseUnit kg="2" m="4" s="-5" A="-2"/>
+    </Unit>
+    <Unit name="V2">
+      <BaseUnit kg="2" m="4" s="-6" A="-2"/>
+    </Unit>
+    <Unit name="rad2">
+      <BaseUnit rad="2"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
     </Unit>
     <Unit name="rad2.s">
       <BaseUnit s="1" rad="2"/>
@@ -321,6 +331,48 @@
     <ScalarVariable name="det_B_min" valueReference="93" description="Smallest det(B_hat) accepted; a step that would go below it is discarded" causality="parameter" variability="fixed" initial="exact">
       <Real start="1e-9"/>
     </ScalarVariable>
+    <ScalarVariable name="sample_period" valueReference="94" description="Model Exchange: &gt; 0 runs the sampled-data algorithm of Co-Simulation with time events every sample_period; 0 runs the continuous-time controller with quantizer state events. Co-Simulation samples at every communication point and ignores it" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="quantizer_hysteresis" valueReference="95" description="Model Exchange, continuous mode only (beyond the paper): q(u) changes only once u is this far past a cell boundary, which bounds the switching rate when the loop slides along a boundary" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="max_event_rate" valueReference="96" description="Model Exchange, continuous mode: more quantizer switches than this within one second of simulated time end the simulation with fmi2Discard (event storm guard)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/s" start="100000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(theta1_hat_1)" valueReference="97" description="Proj{Gamma1 phi1 z3}, eq. (24)" causality="local" variability="continuous">
+      <Real derivative="23"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(theta1_hat_2)" valueReference="98" description="Proj{Gamma1 phi1 z3}, eq. (24)" causality="local" variability="continuous">
+      <Real derivative="24"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(theta1_hat_3)" valueReference="99" description="Proj{Gamma1 phi1 z3}, eq. (24)" causality="local" variability="continuous">
+      <Real derivative="25"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(theta2_hat_1)" valueReference="100" description="Proj{Gamma2 phi2 z4}, eq. (25)" causality="local" variability="continuous">
+      <Real derivative="26"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(theta2_hat_2)" valueReference="101" description="Proj{Gamma2 phi2 z4}, eq. (25)" causality="local" variability="continuous">
+      <Real derivative="27"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(beta1_hat_1)" valueReference="102" description="Proj{Gamma3 u z3}, eq. (26)" causality="local" variability="continuous">
+      <Real derivative="28"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(beta1_hat_2)" valueReference="103" description="Proj{Gamma3 u z3}, eq. (26)" causality="local" variability="continuous">
+      <Real derivative="29"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(beta2_hat_1)" valueReference="104" description="Proj{Gamma4 u z4}, eq. (27)" causality="local" variability="continuous">
+      <Real derivative="30"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(beta2_hat_2)" valueReference="105" description="Proj{Gamma4 u z4}, eq. (27)" causality="local" variability="continuous">
+      <Real derivative="31"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(z_track)" valueReference="106" description="z1^2 + z2^2, eq. (46)" causality="local" variability="continuous">
+      <Real derivative="39" unit="rad2"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(u_total)" valueReference="107" description="q(u1)^2 + q(u2)^2, eq. (47)" causality="local" variability="continuous">
+      <Real derivative="40" unit="V2"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -355,6 +407,19 @@
       <Unknown index="39" dependencies=""/>
       <Unknown index="40" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="98" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="99" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="100" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="101" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="102" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="103" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="104" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="105" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="106" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="107" dependencies="1 2 5 8"/>
+      <Unknown index="108" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="11"/>
       <Unknown index="12"/>
@@ -386,6 +451,17 @@
       <Unknown index="38"/>
       <Unknown index="39"/>
       <Unknown index="40"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
+      <Unknown index="100"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
+      <Unknown index="104"/>
+      <Unknown index="105"/>
+      <Unknown index="106"/>
+      <Unknown index="107"/>
+      <Unknown index="108"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

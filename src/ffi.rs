@@ -2,7 +2,7 @@
 //! only converts its arguments, catches panics, and calls the safe core in `instance.rs`.
 
 use crate::fmu_state::Snapshot;
-use crate::instance::{Instance, allowed};
+use crate::instance::{Instance, Interface, allowed};
 use crate::logger::{Logger, LoggerFn};
 use crate::model_description::guid;
 use crate::models;
@@ -146,12 +146,12 @@ pub unsafe extern "C" fn fmi2Instantiate(
             return refuse(&format!("unknown fmuGUID {guid_given}: this binary serves {}",
                 models::ALL.iter().map(|m| format!("{} {}", m.model_identifier, guid(m))).collect::<Vec<_>>().join(", ")));
         };
-        match fmu_type {
-            status::CO_SIMULATION => {}
-            status::MODEL_EXCHANGE => return refuse("Model Exchange is not provided by this FMU"),
+        let interface = match fmu_type {
+            status::CO_SIMULATION => Interface::CoSimulation,
+            status::MODEL_EXCHANGE => Interface::ModelExchange,
             other => return refuse(&format!("fmuType {other} is not a valid fmi2Type")),
-        }
-        Box::into_raw(Instance::new(info, logger, logging_on != 0)) as Component
+        };
+        Box::into_raw(Instance::new(info, interface, logger, logging_on != 0)) as Component
     });
     result.unwrap_or(std::ptr::null_mut())
 }
@@ -445,8 +445,14 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, bytes: *const c_c
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetDirectionalDerivative(c: Component, _unknown: *const ValueReference, _nu: usize, _known: *const ValueReference, _nk: usize, _dv_known: *const Real, _dv_unknown: *mut Real) -> c_int {
-    not_provided(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false")
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Component, unknown: *const ValueReference, nu: usize, known: *const ValueReference, nk: usize, dv_known: *const Real, dv_unknown: *mut Real) -> c_int {
+    const F: &str = "fmi2GetDirectionalDerivative";
+    with(c, F, |inst| {
+        let (Some(u), Some(k), Some(dk), Some(out)) = (unsafe { slice(unknown, nu) }, unsafe { slice(known, nk) }, unsafe { slice(dv_known, nk) }, unsafe { slice_mut(dv_unknown, nu) }) else {
+            return null_argument(inst, F, "an array argument");
+        };
+        outcome(inst.directional_derivative(u, k, dk, out))
+    })
 }
 
 #[unsafe(no_mangle)]
@@ -525,28 +531,108 @@ pub extern "C" fn fmi2GetStringStatus(c: Component, kind: c_int, _value: *mut *c
 }
 
 // ---------------------------------------------------------------------------------------------
-// Model Exchange: not declared in the modelDescription yet (fmi2Instantiate refuses the type),
-// but exported so that loaders resolving every fmi2 symbol succeed.
+// Model Exchange
 
-macro_rules! model_exchange_only {
-    ($($name:ident($($arg:ident: $ty:ty),*);)*) => {$(
-        #[unsafe(no_mangle)]
-        pub extern "C" fn $name(c: Component $(, $arg: $ty)*) -> c_int {
-            $(let _ = $arg;)*
-            not_provided(c, stringify!($name), "this FMU provides Co-Simulation only")
-        }
-    )*};
+/// `fmi2EventInfo`
+#[repr(C)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: Boolean,
+    pub terminate_simulation: Boolean,
+    pub nominals_of_continuous_states_changed: Boolean,
+    pub values_of_continuous_states_changed: Boolean,
+    pub next_event_time_defined: Boolean,
+    pub next_event_time: Real,
 }
 
-model_exchange_only! {
-    fmi2EnterEventMode();
-    fmi2NewDiscreteStates(info: *mut c_void);
-    fmi2EnterContinuousTimeMode();
-    fmi2CompletedIntegratorStep(no_set_prior: Boolean, enter_event_mode: *mut Boolean, terminate: *mut Boolean);
-    fmi2SetTime(time: Real);
-    fmi2SetContinuousStates(x: *const Real, nx: usize);
-    fmi2GetDerivatives(dx: *mut Real, nx: usize);
-    fmi2GetEventIndicators(z: *mut Real, nz: usize);
-    fmi2GetContinuousStates(x: *mut Real, nx: usize);
-    fmi2GetNominalsOfContinuousStates(x: *mut Real, nx: usize);
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2EnterEventMode(c: Component) -> c_int {
+    with(c, "fmi2EnterEventMode", |inst| outcome(inst.enter_event_mode()))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Component, info: *mut EventInfo) -> c_int {
+    const F: &str = "fmi2NewDiscreteStates";
+    with(c, F, |inst| {
+        // SAFETY: a non-NULL pointer is the importer's fmi2EventInfo.
+        let Some(info) = (unsafe { info.as_mut() }) else { return null_argument(inst, F, "fmi2EventInfo") };
+        let (update, status) = match inst.new_discrete_states() {
+            Ok((u, _)) => (Some(u), Status::Ok),
+            Err(s) => (None, s),
+        };
+        *info = EventInfo {
+            new_discrete_states_needed: 0,
+            terminate_simulation: (status == Status::Discard) as Boolean,
+            nominals_of_continuous_states_changed: 0,
+            values_of_continuous_states_changed: update.is_some_and(|u| u.states_changed) as Boolean,
+            next_event_time_defined: update.and_then(|u| u.next_event_time).is_some() as Boolean,
+            next_event_time: update.and_then(|u| u.next_event_time).unwrap_or(0.0),
+        };
+        code(status)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2EnterContinuousTimeMode(c: Component) -> c_int {
+    with(c, "fmi2EnterContinuousTimeMode", |inst| outcome(inst.enter_continuous_time_mode()))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: Component, _no_set_prior: Boolean, enter_event_mode: *mut Boolean, terminate: *mut Boolean) -> c_int {
+    const F: &str = "fmi2CompletedIntegratorStep";
+    with(c, F, |inst| {
+        if enter_event_mode.is_null() || terminate.is_null() {
+            return null_argument(inst, F, "enterEventMode or terminateSimulation");
+        }
+        let r = inst.completed_integrator_step();
+        if r.is_ok() {
+            // No step events: every event is a state or a time event.
+            unsafe {
+                *enter_event_mode = 0;
+                *terminate = 0;
+            }
+        }
+        outcome(r)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetTime(c: Component, time: Real) -> c_int {
+    with(c, "fmi2SetTime", |inst| outcome(inst.set_time(time)))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetContinuousStates(c: Component, x: *const Real, nx: usize) -> c_int {
+    const F: &str = "fmi2SetContinuousStates";
+    with(c, F, |inst| match unsafe { slice(x, nx) } {
+        Some(x) => outcome(inst.set_continuous_states(x)),
+        None => null_argument(inst, F, "x"),
+    })
+}
+
+/// The ME functions that fill an array of the instance's size.
+unsafe fn fill(c: Component, function: &'static str, p: *mut Real, n: usize, f: fn(&mut Instance, &mut [f64]) -> Result<Status, Status>) -> c_int {
+    with(c, function, |inst| match unsafe { slice_mut(p, n) } {
+        Some(out) => outcome(f(inst, out)),
+        None => null_argument(inst, function, "the array"),
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetDerivatives(c: Component, dx: *mut Real, nx: usize) -> c_int {
+    unsafe { fill(c, "fmi2GetDerivatives", dx, nx, Instance::get_derivatives) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetEventIndicators(c: Component, z: *mut Real, ni: usize) -> c_int {
+    unsafe { fill(c, "fmi2GetEventIndicators", z, ni, Instance::get_event_indicators) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetContinuousStates(c: Component, x: *mut Real, nx: usize) -> c_int {
+    unsafe { fill(c, "fmi2GetContinuousStates", x, nx, Instance::get_continuous_states) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: Component, x: *mut Real, nx: usize) -> c_int {
+    unsafe { fill(c, "fmi2GetNominalsOfContinuousStates", x, nx, Instance::get_nominals) }
 }

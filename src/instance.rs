@@ -4,12 +4,12 @@
 
 use crate::fmu_state::Snapshot;
 use crate::logger::Logger;
-use crate::model::{Model, ModelInfo};
+use crate::model::{EventUpdate, Model, ModelInfo};
 use crate::status::Status;
 use crate::variables::{Causality, SetPhase, Type, ValueReference, Variable};
 
-/// States of the Co-Simulation state machine (FMI 2.0 §4.2.4). `StepInProgress` and
-/// `StepCanceled` cannot occur: steps are synchronous.
+/// States of the FMI 2.0 state machines: Co-Simulation (§4.2.4) and Model Exchange (§3.2.3).
+/// `StepInProgress` and `StepCanceled` cannot occur: steps are synchronous.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum State {
     Instantiated = 1 << 0,
@@ -18,11 +18,37 @@ pub enum State {
     StepFailed = 1 << 3,
     Terminated = 1 << 4,
     Error = 1 << 5,
+    EventMode = 1 << 6,
+    ContinuousTimeMode = 1 << 7,
+}
+
+/// Which interface an instance was created for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    ModelExchange,
+    CoSimulation,
 }
 
 impl State {
-    pub const ALL: [State; 6] =
-        [State::Instantiated, State::InitializationMode, State::StepComplete, State::StepFailed, State::Terminated, State::Error];
+    pub const ALL: [State; 8] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepFailed,
+        State::Terminated,
+        State::Error,
+        State::EventMode,
+        State::ContinuousTimeMode,
+    ];
+
+    /// Can an instance of `interface` be in this state?
+    pub fn belongs_to(self, interface: Interface) -> bool {
+        match self {
+            State::StepComplete | State::StepFailed => interface == Interface::CoSimulation,
+            State::EventMode | State::ContinuousTimeMode => interface == Interface::ModelExchange,
+            _ => true,
+        }
+    }
 
     pub fn name(self) -> &'static str {
         match self {
@@ -32,6 +58,8 @@ impl State {
             State::StepFailed => "StepFailed",
             State::Terminated => "Terminated",
             State::Error => "Error",
+            State::EventMode => "EventMode",
+            State::ContinuousTimeMode => "ContinuousTimeMode",
         }
     }
 }
@@ -48,14 +76,22 @@ pub mod allowed {
         }
         bits
     }
-    pub const ANY: u32 = m(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const ANY: u32 = m(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, EventMode, ContinuousTimeMode]);
     pub const SETUP: u32 = m(&[Instantiated]);
     pub const EXIT_INIT: u32 = m(&[InitializationMode]);
-    pub const TERMINATE: u32 = m(&[StepComplete, StepFailed]);
-    pub const GET: u32 = m(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
-    pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
+    pub const TERMINATE: u32 = m(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]);
+    pub const GET: u32 = m(&[InitializationMode, StepComplete, StepFailed, Terminated, Error, EventMode, ContinuousTimeMode]);
+    pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete, EventMode, ContinuousTimeMode]);
+    pub const DIRECTIONAL: u32 = GET;
     pub const DO_STEP: u32 = m(&[StepComplete]);
     pub const STATUS: u32 = m(&[StepComplete, StepFailed, Terminated]);
+    pub const ENTER_EVENT: u32 = m(&[EventMode, ContinuousTimeMode]);
+    pub const EVENT: u32 = m(&[EventMode]);
+    pub const CONTINUOUS: u32 = m(&[ContinuousTimeMode]);
+    pub const SET_TIME: u32 = m(&[EventMode, ContinuousTimeMode]);
+    pub const DERIVATIVES: u32 = m(&[EventMode, ContinuousTimeMode, Terminated, Error]);
+    pub const STATES: u32 = m(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]);
+    pub const NOMINALS: u32 = m(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]);
     pub const NEVER: u32 = 0;
 }
 
@@ -66,6 +102,7 @@ const MAGIC: u64 = 0x4145_524F_464D_5532; // "AEROFMU2"
 pub struct Instance {
     magic: u64,
     pub info: &'static ModelInfo,
+    pub interface: Interface,
     model: Box<dyn Model>,
     state: State,
     time: f64,
@@ -81,11 +118,12 @@ pub struct Instance {
 type Outcome = Result<Status, Status>;
 
 impl Instance {
-    pub fn new(info: &'static ModelInfo, logger: Logger, logging_on: bool) -> Box<Self> {
+    pub fn new(info: &'static ModelInfo, interface: Interface, logger: Logger, logging_on: bool) -> Box<Self> {
         let inst = Box::new(Instance {
             magic: MAGIC,
             info,
-            model: (info.new)(),
+            interface,
+            model: Self::fresh_model(info, interface),
             state: State::Instantiated,
             time: 0.0,
             stop_time: None,
@@ -94,8 +132,14 @@ impl Instance {
             logging_on,
             logger,
         });
-        inst.logger.log(Status::Ok, &format!("instantiated {}", info.model_identifier));
+        inst.logger.log(Status::Ok, &format!("instantiated {} for {interface:?}", info.model_identifier));
         inst
+    }
+
+    fn fresh_model(info: &'static ModelInfo, interface: Interface) -> Box<dyn Model> {
+        let mut model = (info.new)();
+        model.configure(interface == Interface::ModelExchange);
+        model
     }
 
     /// # Safety
@@ -133,6 +177,15 @@ impl Instance {
     pub fn fail(&self, function: &str, status: Status, message: &str) -> Status {
         self.logger.log(status, &format!("{function}: {message}"));
         status
+    }
+
+    /// The check that opens every function of one interface only: the instance must be of it.
+    pub fn check_for(&self, function: &str, interface: Interface, mask: u32) -> Result<(), Status> {
+        if self.interface != interface {
+            return Err(self.fail(function, Status::Error, &format!(
+                "is a {interface:?} function; this instance was created for {:?}", self.interface)));
+        }
+        self.check(function, mask)
     }
 
     /// The state-machine check that opens every function.
@@ -251,14 +304,17 @@ impl Instance {
         }
         self.model.exit_initialization(self.time);
         self.outputs_dirty = false;
-        self.state = State::StepComplete;
+        self.state = match self.interface {
+            Interface::CoSimulation => State::StepComplete,
+            Interface::ModelExchange => State::EventMode,
+        };
         self.logger.log(Status::Ok, &format!("initialized at t = {}", self.time));
         Ok(Status::Ok)
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> Outcome {
         const F: &str = "fmi2DoStep";
-        self.check(F, allowed::DO_STEP)?;
+        self.check_for(F, Interface::CoSimulation, allowed::DO_STEP)?;
         if !(h > 0.0 && h.is_finite()) {
             return Err(self.fail(F, Status::Error, &format!("communicationStepSize = {h} must be positive and finite")));
         }
@@ -296,7 +352,7 @@ impl Instance {
 
     pub fn reset(&mut self) -> Outcome {
         self.check("fmi2Reset", allowed::ANY)?;
-        self.model = (self.info.new)();
+        self.model = Self::fresh_model(self.info, self.interface);
         self.state = State::Instantiated;
         self.time = 0.0;
         self.stop_time = None;
@@ -310,7 +366,7 @@ impl Instance {
     /// fmi2GetRealStatus
     pub fn real_status(&self, kind: i32) -> Result<f64, Status> {
         const F: &str = "fmi2GetRealStatus";
-        self.check(F, allowed::STATUS)?;
+        self.check_for(F, Interface::CoSimulation, allowed::STATUS)?;
         if kind == crate::status::LAST_SUCCESSFUL_TIME {
             Ok(self.time)
         } else {
@@ -321,7 +377,7 @@ impl Instance {
     /// fmi2GetBooleanStatus: the slave never asks to end the simulation.
     pub fn boolean_status(&self, kind: i32) -> Result<bool, Status> {
         const F: &str = "fmi2GetBooleanStatus";
-        self.check(F, allowed::STATUS)?;
+        self.check_for(F, Interface::CoSimulation, allowed::STATUS)?;
         if kind == crate::status::TERMINATED {
             Ok(false)
         } else {
@@ -331,7 +387,7 @@ impl Instance {
 
     /// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus: nothing asynchronous happens.
     pub fn other_status(&self, function: &str, kind: i32) -> Status {
-        if let Err(s) = self.check(function, allowed::STATUS) {
+        if let Err(s) = self.check_for(function, Interface::CoSimulation, allowed::STATUS) {
             return s;
         }
         self.fail(function, Status::Discard, &format!("status kind {kind} is not provided (steps are synchronous)"))
@@ -394,6 +450,10 @@ impl Instance {
         if snap.guid != guid {
             return Err(self.fail(function, Status::Error, &format!("the FMU state belongs to another model ({})", snap.guid)));
         }
+        if !snap.state.belongs_to(self.interface) {
+            return Err(self.fail(function, Status::Error, &format!(
+                "the FMU state is in {}, which a {:?} instance cannot be in", snap.state.name(), self.interface)));
+        }
         if snap.values.len() != self.model.values().len() {
             return Err(self.fail(function, Status::Error, "the FMU state has the wrong number of values"));
         }
@@ -410,5 +470,150 @@ impl Instance {
 
     pub fn guid(&self) -> &'static str {
         crate::model_description::guid(self.info)
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Model Exchange
+
+    pub fn enter_event_mode(&mut self) -> Outcome {
+        self.check_for("fmi2EnterEventMode", Interface::ModelExchange, allowed::ENTER_EVENT)?;
+        self.state = State::EventMode;
+        Ok(Status::Ok)
+    }
+
+    /// fmi2NewDiscreteStates: the model's event update at the current time. An event storm or
+    /// another failure gives fmi2Discard with `terminate` set.
+    pub fn new_discrete_states(&mut self) -> Result<(EventUpdate, bool), Status> {
+        const F: &str = "fmi2NewDiscreteStates";
+        self.check_for(F, Interface::ModelExchange, allowed::EVENT)?;
+        self.refresh();
+        match self.model.event_update(self.time) {
+            Ok(update) => {
+                self.outputs_dirty = true;
+                Ok((update, false))
+            }
+            Err(failure) => {
+                self.fail(F, Status::Discard, &format!("{}; the simulation must be terminated", failure.0));
+                Err(Status::Discard)
+            }
+        }
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> Outcome {
+        self.check_for("fmi2EnterContinuousTimeMode", Interface::ModelExchange, allowed::EVENT)?;
+        self.state = State::ContinuousTimeMode;
+        Ok(Status::Ok)
+    }
+
+    pub fn completed_integrator_step(&mut self) -> Outcome {
+        self.check_for("fmi2CompletedIntegratorStep", Interface::ModelExchange, allowed::CONTINUOUS)?;
+        Ok(Status::Ok)
+    }
+
+    pub fn set_time(&mut self, t: f64) -> Outcome {
+        const F: &str = "fmi2SetTime";
+        self.check_for(F, Interface::ModelExchange, allowed::SET_TIME)?;
+        if !t.is_finite() {
+            return Err(self.fail(F, Status::Error, &format!("time = {t} is not finite")));
+        }
+        self.time = t;
+        self.outputs_dirty = true;
+        Ok(Status::Ok)
+    }
+
+    fn check_length(&self, function: &str, what: &str, n: usize, expected: usize) -> Result<(), Status> {
+        if n != expected {
+            return Err(self.fail(function, Status::Error, &format!("{what} = {n}, but the model has {expected}")));
+        }
+        Ok(())
+    }
+
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Outcome {
+        const F: &str = "fmi2SetContinuousStates";
+        self.check_for(F, Interface::ModelExchange, allowed::CONTINUOUS)?;
+        self.check_length(F, "nx", x.len(), self.info.states.len())?;
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(self.fail(F, Status::Error, &format!("x[{i}] = {} is not finite", x[i])));
+        }
+        let values = self.model.values_mut();
+        for (&vr, &v) in self.info.states.iter().zip(x) {
+            values[vr as usize] = v;
+        }
+        self.outputs_dirty = true;
+        Ok(Status::Ok)
+    }
+
+    /// Copy the values of `vrs` (states or derivatives) after a refresh.
+    fn read(&mut self, vrs: &[ValueReference], out: &mut [f64]) {
+        self.refresh();
+        let values = self.model.values();
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = values[vr as usize];
+        }
+    }
+
+    pub fn get_derivatives(&mut self, out: &mut [f64]) -> Outcome {
+        const F: &str = "fmi2GetDerivatives";
+        self.check_for(F, Interface::ModelExchange, allowed::DERIVATIVES)?;
+        self.check_length(F, "nx", out.len(), self.info.derivatives.len())?;
+        self.read(self.info.derivatives, out);
+        if let Some(i) = out.iter().position(|v| !v.is_finite()) {
+            return Err(self.fail(F, Status::Discard, &format!("derivative {i} is not finite at t = {}", self.time)));
+        }
+        Ok(Status::Ok)
+    }
+
+    pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Outcome {
+        const F: &str = "fmi2GetContinuousStates";
+        self.check_for(F, Interface::ModelExchange, allowed::STATES)?;
+        self.check_length(F, "nx", out.len(), self.info.states.len())?;
+        self.read(self.info.states, out);
+        Ok(Status::Ok)
+    }
+
+    pub fn get_event_indicators(&mut self, out: &mut [f64]) -> Outcome {
+        const F: &str = "fmi2GetEventIndicators";
+        self.check_for(F, Interface::ModelExchange, allowed::STATES)?;
+        self.check_length(F, "ni", out.len(), self.info.event_indicators)?;
+        self.refresh();
+        self.model.event_indicators(self.time, out);
+        Ok(Status::Ok)
+    }
+
+    pub fn get_nominals(&mut self, out: &mut [f64]) -> Outcome {
+        const F: &str = "fmi2GetNominalsOfContinuousStates";
+        self.check_for(F, Interface::ModelExchange, allowed::NOMINALS)?;
+        self.check_length(F, "nx", out.len(), self.info.states.len())?;
+        self.refresh();
+        self.model.nominals(out);
+        Ok(Status::Ok)
+    }
+
+    /// fmi2GetDirectionalDerivative: dv_unknown = J · dv_known with J the partial derivatives of
+    /// the unknowns (state derivatives, outputs) with respect to the knowns (states, inputs).
+    pub fn directional_derivative(&mut self, unknowns: &[ValueReference], knowns: &[ValueReference], dv_known: &[f64], out: &mut [f64]) -> Outcome {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        self.check(F, allowed::DIRECTIONAL)?;
+        if !self.info.directional_derivatives {
+            return Err(self.fail(F, Status::Error, "not provided: providesDirectionalDerivative is false"));
+        }
+        if let Some(i) = dv_known.iter().position(|v| !v.is_finite()) {
+            return Err(self.fail(F, Status::Error, &format!("dvKnown[{i}] is not finite")));
+        }
+        self.refresh();
+        for (o, &unknown) in out.iter_mut().zip(unknowns) {
+            let mut sum = 0.0;
+            for (&known, &dv) in knowns.iter().zip(dv_known) {
+                match self.model.partial(unknown, known) {
+                    Some(p) => sum += p * dv,
+                    None => {
+                        return Err(self.fail(F, Status::Error, &format!(
+                            "no partial derivative of value reference {unknown} with respect to {known}: unknowns are state derivatives or outputs, knowns states or inputs")));
+                    }
+                }
+            }
+            *o = sum;
+        }
+        Ok(Status::Ok)
     }
 }

@@ -15,7 +15,21 @@ pub struct ModelInfo {
     pub variables: &'static [Variable],
     /// Documentation of the choices made where the paper is ambiguous (HTML fragments).
     pub documentation: &'static str,
+    /// Continuous states (Model Exchange), and their derivatives in the same order.
+    pub states: &'static [ValueReference],
+    pub derivatives: &'static [ValueReference],
+    pub event_indicators: usize,
+    /// The model implements `Model::partial` (fmi2GetDirectionalDerivative).
+    pub directional_derivatives: bool,
     pub new: fn() -> Box<dyn Model>,
+}
+
+/// What fmi2NewDiscreteStates reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// Continuous states were changed by the event (the importer must re-read them).
+    pub states_changed: bool,
+    pub next_event_time: Option<f64>,
 }
 
 impl ModelInfo {
@@ -31,7 +45,13 @@ impl ModelInfo {
 }
 
 /// A model's equations over its value array (indexed by value reference).
+///
+/// `update_outputs` computes everything that follows from time, inputs, states and discrete
+/// states — outputs and, for Model Exchange, the state derivatives — into the value array.
 pub trait Model: Send {
+    /// Called once after instantiation: which interface drives this model.
+    fn configure(&mut self, _model_exchange: bool) {}
+
     fn info(&self) -> &'static ModelInfo;
     fn values(&self) -> &[f64];
     fn values_mut(&mut self) -> &mut [f64];
@@ -61,4 +81,23 @@ pub trait Model: Send {
 
     /// Take over `hidden`, already checked by `check_hidden`.
     fn restore_hidden(&mut self, hidden: &[f64]);
+
+    /// Model Exchange: the event indicators at the current values.
+    fn event_indicators(&mut self, _t: f64, _out: &mut [f64]) {}
+
+    /// Model Exchange, Event Mode: update the discrete states at time `t`.
+    fn event_update(&mut self, _t: f64) -> Result<EventUpdate, StepFailure> {
+        Ok(EventUpdate::default())
+    }
+
+    /// Nominal values of the continuous states, in the order of `ModelInfo::states`.
+    fn nominals(&self, out: &mut [f64]) {
+        out.fill(1.0);
+    }
+
+    /// ∂unknown/∂known at the current values, where `unknown` is a state derivative or an
+    /// output and `known` a state or an input; `None` if the pair is not one of those.
+    fn partial(&self, _unknown: ValueReference, _known: ValueReference) -> Option<f64> {
+        None
+    }
 }

@@ -26,7 +26,9 @@ struct FmiModelDescription<'a> {
     #[serde(rename = "@variableNamingConvention")]
     naming: &'static str,
     #[serde(rename = "@numberOfEventIndicators")]
-    event_indicators: u32,
+    event_indicators: usize,
+    #[serde(rename = "ModelExchange")]
+    model_exchange: ModelExchange<'a>,
     #[serde(rename = "CoSimulation")]
     co_simulation: CoSimulation<'a>,
     #[serde(rename = "UnitDefinitions")]
@@ -42,6 +44,26 @@ struct FmiModelDescription<'a> {
 }
 
 /// The capability flags: each one says what the implementation really does.
+#[derive(Serialize)]
+struct ModelExchange<'a> {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'a str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@completedIntegratorStepNotNeeded")]
+    completed_integrator_step_not_needed: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    only_once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    no_memory_functions: bool,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    get_set_state: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    serialize_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    directional_derivative: bool,
+}
+
 #[derive(Serialize)]
 struct CoSimulation<'a> {
     #[serde(rename = "@modelIdentifier")]
@@ -168,6 +190,8 @@ enum TypeElem {
 
 #[derive(Serialize)]
 struct RealElem {
+    #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
+    derivative: Option<usize>,
     #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
     unit: Option<&'static str>,
     #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none")]
@@ -186,6 +210,8 @@ struct BooleanElem {
 struct ModelStructure {
     #[serde(rename = "Outputs", skip_serializing_if = "Option::is_none")]
     outputs: Option<Unknowns>,
+    #[serde(rename = "Derivatives", skip_serializing_if = "Option::is_none")]
+    derivatives: Option<Unknowns>,
     #[serde(rename = "InitialUnknowns", skip_serializing_if = "Option::is_none")]
     initial_unknowns: Option<Unknowns>,
 }
@@ -236,9 +262,10 @@ fn initial(i: Initial) -> &'static str {
     }
 }
 
-fn scalar(v: &Variable) -> ScalarVariable<'_> {
+fn scalar<'a>(info: &ModelInfo, v: &'a Variable) -> ScalarVariable<'a> {
     let ty = match v.ty {
         Type::Real => TypeElem::Real(RealElem {
+            derivative: v.derivative_of.map(|state| index_of(info, state)),
             unit: v.unit,
             display_unit: v.display_unit,
             start: v.start.map(real_text),
@@ -283,38 +310,43 @@ fn index_of(info: &ModelInfo, vr: u32) -> usize {
     info.variables.iter().position(|v| v.vr == vr).expect("dependency on an unknown value reference") + 1
 }
 
+fn unknown(info: &ModelInfo, v: &Variable) -> Unknown {
+    Unknown {
+        index: index_of(info, v.vr),
+        dependencies: match v.dependencies {
+            Dependencies::All => None,
+            Dependencies::On(vrs) => {
+                let mut idx: Vec<usize> = vrs.iter().map(|&vr| index_of(info, vr)).collect();
+                idx.sort_unstable();
+                Some(idx.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" "))
+            }
+        },
+    }
+}
+
+fn unknowns(list: Vec<Unknown>) -> Option<Unknowns> {
+    (!list.is_empty()).then_some(Unknowns { unknowns: list })
+}
+
 fn structure(info: &ModelInfo) -> ModelStructure {
-    let outputs: Vec<Unknown> = info
-        .variables
-        .iter()
-        .filter(|v| v.causality == Causality::Output)
-        .map(|v| Unknown {
-            index: index_of(info, v.vr),
-            dependencies: match v.dependencies {
-                Dependencies::All => None,
-                Dependencies::On(vrs) => {
-                    let mut idx: Vec<usize> = vrs.iter().map(|&vr| index_of(info, vr)).collect();
-                    idx.sort_unstable();
-                    Some(idx.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" "))
-                }
-            },
-        })
-        .collect();
-    // CS: outputs with initial approx/calculated and calculated parameters (FMI 2.0 §2.2.8);
-    // their dependencies are left out, which means "all knowns".
-    let initial_unknowns: Vec<Unknown> = info
+    let outputs = info.variables.iter().filter(|v| v.causality == Causality::Output).map(|v| unknown(info, v)).collect();
+    let derivatives = info.derivatives.iter().map(|&vr| unknown(info, &info.variables[vr as usize])).collect();
+    // Outputs and continuous states with initial approx/calculated, calculated parameters and
+    // the state derivatives (FMI 2.0 §2.2.8); their dependencies are left out, which means
+    // "all knowns".
+    let initial_unknowns = info
         .variables
         .iter()
         .filter(|v| {
-            (v.causality == Causality::Output && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
+            let computed = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
+            (v.causality == Causality::Output && computed)
+                || (info.states.contains(&v.vr) && computed)
                 || v.causality == Causality::CalculatedParameter
+                || v.derivative_of.is_some()
         })
         .map(|v| Unknown { index: index_of(info, v.vr), dependencies: None })
         .collect();
-    ModelStructure {
-        outputs: (!outputs.is_empty()).then_some(Unknowns { unknowns: outputs }),
-        initial_unknowns: (!initial_unknowns.is_empty()).then_some(Unknowns { unknowns: initial_unknowns }),
-    }
+    ModelStructure { outputs: unknowns(outputs), derivatives: unknowns(derivatives), initial_unknowns: unknowns(initial_unknowns) }
 }
 
 fn render(info: &ModelInfo, guid: &str) -> String {
@@ -326,7 +358,17 @@ fn render(info: &ModelInfo, guid: &str) -> String {
         version: env!("CARGO_PKG_VERSION"),
         generation_tool: GENERATION_TOOL,
         naming: "flat",
-        event_indicators: 0,
+        event_indicators: info.event_indicators,
+        model_exchange: ModelExchange {
+            model_identifier: info.model_identifier,
+            needs_execution_tool: false,
+            completed_integrator_step_not_needed: true,
+            only_once_per_process: false,
+            no_memory_functions: true,
+            get_set_state: true,
+            serialize_state: true,
+            directional_derivative: info.directional_derivatives,
+        },
         co_simulation: CoSimulation {
             model_identifier: info.model_identifier,
             needs_execution_tool: false,
@@ -338,14 +380,14 @@ fn render(info: &ModelInfo, guid: &str) -> String {
             no_memory_functions: true,
             get_set_state: true,
             serialize_state: true,
-            directional_derivative: false,
+            directional_derivative: info.directional_derivatives,
         },
         units: UnitDefinitions { units: units(info) },
         log_categories: LogCategories {
             categories: CATEGORIES.iter().map(|&(name, description)| Category { name, description }).collect(),
         },
         default_experiment: DefaultExperiment { start: real_text(0.0), stop: real_text(50.0), step: real_text(1e-3) },
-        variables: ModelVariables { variables: info.variables.iter().map(scalar).collect() },
+        variables: ModelVariables { variables: info.variables.iter().map(|v| scalar(info, v)).collect() },
         structure: structure(info),
     };
     let mut body = String::new();

@@ -57,8 +57,11 @@ pub struct Variable {
     pub start: Option<f64>,
     pub unit: Option<&'static str>,
     pub display_unit: Option<&'static str>,
-    /// Direct dependencies of an output on inputs; ignored for other causalities.
+    /// Direct dependencies of an output (on inputs) or of a state derivative (on states and
+    /// inputs), for ModelStructure.
     pub dependencies: Dependencies,
+    /// For a state derivative: the value reference of its state (the `derivative` attribute).
+    pub derivative_of: Option<ValueReference>,
 }
 
 impl Variable {
@@ -75,7 +78,13 @@ impl Variable {
             unit: None,
             display_unit: None,
             dependencies: Dependencies::On(&[]),
+            derivative_of: None,
         }
+    }
+
+    /// The time derivative of the continuous state `state` (Model Exchange).
+    pub const fn derivative(vr: ValueReference, name: &'static str, state: ValueReference, description: &'static str) -> Self {
+        Variable { derivative_of: Some(state), ..Self::base(vr, name, description) }
     }
 
     /// A fixed Real parameter with a start value.
@@ -144,8 +153,8 @@ impl Variable {
         Variable { variability: Variability::Discrete, ..self }
     }
 
-    pub const fn depends_on(self, inputs: &'static [ValueReference]) -> Self {
-        Variable { dependencies: Dependencies::On(inputs), ..self }
+    pub const fn depends_on(self, knowns: &'static [ValueReference]) -> Self {
+        Variable { dependencies: Dependencies::On(knowns), ..self }
     }
 
     /// May the importer write this variable in the given phase? (FMI 2.0 §2.2.7, §4.2.4)
@@ -189,6 +198,9 @@ pub const UNITS: &[Unit] = &[
     Unit { name: "rad/s2", base: [0, 0, -2, 0, 0, 0, 0, 1], display: &[("deg/s2", DEG_PER_RAD)] },
     Unit { name: "V", base: [1, 2, -3, -1, 0, 0, 0, 0], display: &[] },
     Unit { name: "V2.s", base: [2, 4, -5, -2, 0, 0, 0, 0], display: &[] },
+    Unit { name: "V2", base: [2, 4, -6, -2, 0, 0, 0, 0], display: &[] },
+    Unit { name: "rad2", base: [0, 0, 0, 0, 0, 0, 0, 2], display: &[] },
+    Unit { name: "s", base: [0, 0, 1, 0, 0, 0, 0, 0], display: &[] },
     Unit { name: "rad2.s", base: [0, 0, 1, 0, 0, 0, 0, 2], display: &[] },
     Unit { name: "kg", base: [1, 0, 0, 0, 0, 0, 0, 0], display: &[] },
     Unit { name: "m", base: [0, 1, 0, 0, 0, 0, 0, 0], display: &[] },

@@ -52,8 +52,8 @@ fn instantiate_refuses_bad_arguments_and_logs_why() {
     unsafe {
         assert!((fmi.instantiate)(name, 1, c"{not-a-guid}".as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
         assert!((fmi.instantiate)(name, 1, std::ptr::null(), std::ptr::null(), &cb, 0, 0).is_null());
-        assert!((fmi.instantiate)(name, 0, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null(), "ME is not declared");
-        assert!((fmi.instantiate)(name, 7, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
+        assert!((fmi.instantiate)(name, 7, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null(), "7 is no fmi2Type");
+        assert!((fmi.instantiate)(name, -1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
         assert!((fmi.instantiate)(std::ptr::null(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
         // NULL callbacks and a resource location with %20 are fine: nothing of them is needed.
         let c = (fmi.instantiate)(name, 1, guid.as_ptr(), c"file:///tmp/a%20b/resources".as_ptr(), std::ptr::null(), 0, 0);
@@ -64,7 +64,7 @@ fn instantiate_refuses_bad_arguments_and_logs_why() {
     assert!(msgs.len() >= 5, "{msgs:?}");
     assert!(msgs.iter().all(|(s, cat, _)| *s == ERROR && cat == "logStatusError"));
     assert!(msgs[0].2.contains("unknown fmuGUID"));
-    assert!(msgs[2].2.contains("Model Exchange"));
+    assert!(msgs[2].2.contains("fmuType 7 is not a valid fmi2Type"));
 }
 
 #[test]

@@ -49,12 +49,31 @@ fn tables_are_dense_ordered_and_well_formed() {
             if v.ty == Type::Boolean {
                 assert!(v.unit.is_none() && v.variability != Variability::Continuous, "{}", v.name);
             }
-            if let (Causality::Output, Dependencies::On(deps)) = (v.causality, v.dependencies) {
-                for d in deps {
-                    assert_eq!(info.variables[*d as usize].causality, Causality::Input, "{} depends on a non-input", v.name);
+            // Outputs and state derivatives depend on inputs and continuous states only.
+            if let (Causality::Output, Dependencies::On(deps)) | (_, Dependencies::On(deps)) = (v.causality, v.dependencies) {
+                if v.causality == Causality::Output || v.derivative_of.is_some() {
+                    for d in deps {
+                        let known = &info.variables[*d as usize];
+                        assert!(known.causality == Causality::Input || info.states.contains(d), "{} depends on {}", v.name, known.name);
+                    }
                 }
             }
+            if let Some(state) = v.derivative_of {
+                assert!(info.states.contains(&state), "{} is the derivative of a non-state", v.name);
+            }
         }
+    }
+}
+
+#[test]
+fn states_and_derivatives_correspond() {
+    for info in ALL {
+        assert_eq!(info.states.len(), info.derivatives.len());
+        for (s, d) in info.states.iter().zip(info.derivatives) {
+            assert_eq!(info.variables[*d as usize].derivative_of, Some(*s), "{}", info.variables[*d as usize].name);
+        }
+        let declared = info.variables.iter().filter(|v| v.derivative_of.is_some()).count();
+        assert_eq!(declared, info.derivatives.len());
     }
 }
 

@@ -232,14 +232,27 @@ impl Session<'_> {
                 }
                 Op::ModelExchange(s, k) => {
                     let c = self.c(*s);
-                    let mut buf = [0.0f64; 8];
+                    let mut buf = [0.5f64; 12];
+                    let n = [0, 2, 4, 11, 12][(*k as usize) % 5];
                     let name = ["fmi2EnterEventMode", "fmi2EnterContinuousTimeMode"][(*k % 2) as usize];
                     let g: unsafe extern "C" fn(Component) -> c_int = lib.get(name);
                     check(g(c));
-                    let d: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int = lib.get("fmi2GetDerivatives");
-                    check(d(c, buf.as_mut_ptr(), (*k as usize) % 9));
+                    for f in ["fmi2GetDerivatives", "fmi2GetEventIndicators", "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates", "fmi2SetContinuousStates"] {
+                        let d: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int = lib.get(f);
+                        check(d(c, buf.as_mut_ptr(), n));
+                    }
                     let t: unsafe extern "C" fn(Component, f64) -> c_int = lib.get("fmi2SetTime");
-                    check(t(c, *k as f64));
+                    check(t(c, *k as f64 * 0.01));
+                    let mut info = [0u64; 4];
+                    let e: unsafe extern "C" fn(Component, *mut c_void) -> c_int = lib.get("fmi2NewDiscreteStates");
+                    check(e(c, info.as_mut_ptr() as *mut c_void));
+                    let (mut a, mut b) = (0, 0);
+                    let ci: unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int = lib.get("fmi2CompletedIntegratorStep");
+                    check(ci(c, 1, &mut a, &mut b));
+                    let dd: unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int = lib.get("fmi2GetDirectionalDerivative");
+                    let (unk, kn) = ([30u32, 2, 97], [2u32, 0, 5]);
+                    let mut out = [0.0; 3];
+                    check(dd(c, unk.as_ptr(), (*k as usize) % 4, kn.as_ptr(), 3, [1.0, 0.5, -1.0].as_ptr(), out.as_mut_ptr()));
                 }
             }
         }
@@ -291,7 +304,11 @@ fn random_call_sequences_never_crash() {
             s.apply(op);
         }
         s.end();
-        LOG.lock().unwrap().clear();
+        let mut log = LOG.lock().unwrap();
+        let panics: Vec<_> = log.iter().filter(|m| m.3.contains("panic caught")).cloned().collect();
+        log.clear();
+        drop(log);
+        prop_assert!(panics.is_empty(), "a panic was caught at the boundary: {panics:?}");
     });
     let calls = CALLS.load(Ordering::Relaxed);
     eprintln!("{calls} calls into the FMU");

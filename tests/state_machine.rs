@@ -12,31 +12,64 @@ enum S {
     InitializationMode,
     StepComplete,
     StepFailed,
+    EventMode,
+    ContinuousTimeMode,
     Terminated,
 }
 use S::*;
-const STATES: [S; 5] = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated];
+const CS_STATES: [S; 5] = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated];
+const ME_STATES: [S; 5] = [Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated];
 
-/// Where the standard allows each function; `None`: the capability is not provided, so the
-/// call is refused in every state (but the symbol exists).
-fn allowed(f: &str) -> Option<&'static [S]> {
-    const ANY: &[S] = &STATES;
-    const GET: &[S] = &[InitializationMode, StepComplete, StepFailed, Terminated];
-    const SET: &[S] = &[Instantiated, InitializationMode, StepComplete];
-    const STATUS: &[S] = &[StepComplete, StepFailed, Terminated];
-    Some(match f {
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Expect {
+    Works,
+    WrongState,
+    WrongInterface,
+}
+
+const CS: c_int = 1;
+const ME: c_int = 0;
+
+/// The standard's tables (§4.2.4 for CS, §3.2.3 for ME) for the functions with a component.
+fn expect(interface: c_int, f: &str, s: S) -> Expect {
+    let me_only = matches!(f, "fmi2EnterEventMode" | "fmi2NewDiscreteStates" | "fmi2EnterContinuousTimeMode" | "fmi2CompletedIntegratorStep"
+        | "fmi2SetTime" | "fmi2SetContinuousStates" | "fmi2GetDerivatives" | "fmi2GetEventIndicators" | "fmi2GetContinuousStates"
+        | "fmi2GetNominalsOfContinuousStates");
+    let cs_only = matches!(f, "fmi2DoStep" | "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus" | "fmi2GetStringStatus");
+    if (me_only && interface == CS) || (cs_only && interface == ME) {
+        return Expect::WrongInterface;
+    }
+    let running: &[S] = if interface == CS { &[StepComplete, StepFailed] } else { &[EventMode, ContinuousTimeMode] };
+    let ok = match f {
         "fmi2SetDebugLogging" | "fmi2Reset" | "fmi2GetFMUstate" | "fmi2SetFMUstate" | "fmi2FreeFMUstate"
-        | "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => ANY,
-        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => &[Instantiated],
-        "fmi2ExitInitializationMode" => &[InitializationMode],
-        "fmi2Terminate" => &[StepComplete, StepFailed],
-        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => GET,
-        "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => SET,
-        "fmi2DoStep" => &[StepComplete],
-        "fmi2CancelStep" => &[], // only in StepInProgress, which synchronous steps never enter
-        "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus" | "fmi2GetStringStatus" => STATUS,
-        _ => return None,
-    })
+        | "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => true,
+        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => s == Instantiated,
+        "fmi2ExitInitializationMode" => s == InitializationMode,
+        "fmi2Terminate" => running.contains(&s),
+        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" | "fmi2GetDirectionalDerivative" => {
+            s == InitializationMode || s == Terminated || running.contains(&s)
+        }
+        "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => matches!(s, Instantiated | InitializationMode | StepComplete | EventMode | ContinuousTimeMode),
+        "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives" => false, // not provided, see below
+        "fmi2DoStep" => s == StepComplete,
+        "fmi2CancelStep" => false, // only in StepInProgress, which synchronous steps never enter
+        "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus" | "fmi2GetStringStatus" => {
+            matches!(s, StepComplete | StepFailed | Terminated)
+        }
+        "fmi2EnterEventMode" | "fmi2SetTime" => matches!(s, EventMode | ContinuousTimeMode),
+        "fmi2NewDiscreteStates" | "fmi2EnterContinuousTimeMode" => s == EventMode,
+        "fmi2CompletedIntegratorStep" | "fmi2SetContinuousStates" => s == ContinuousTimeMode,
+        "fmi2GetDerivatives" => matches!(s, EventMode | ContinuousTimeMode | Terminated),
+        "fmi2GetEventIndicators" | "fmi2GetContinuousStates" => matches!(s, InitializationMode | EventMode | ContinuousTimeMode | Terminated),
+        "fmi2GetNominalsOfContinuousStates" => matches!(s, Instantiated | EventMode | ContinuousTimeMode | Terminated),
+        other => panic!("{other} has no row in the table"),
+    };
+    if ok { Expect::Works } else { Expect::WrongState }
+}
+
+/// Capabilities the FMUs declare false: refused in every state with "not provided".
+fn not_provided(f: &str) -> bool {
+    matches!(f, "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives")
 }
 
 fn state_name(s: S) -> &'static str {
@@ -45,13 +78,16 @@ fn state_name(s: S) -> &'static str {
         InitializationMode => "InitializationMode",
         StepComplete => "StepComplete",
         StepFailed => "StepFailed",
+        EventMode => "EventMode",
+        ContinuousTimeMode => "ContinuousTimeMode",
         Terminated => "Terminated",
     }
 }
 
-/// A plant instance driven into state `s`.
-fn instance_in(fmi: &Fmi, s: S, env: usize) -> Component {
-    let c = fmi.instantiate_cs("Helicopter2DOF", env);
+/// A plant instance of `interface` driven into state `s`.
+fn instance_in(fmi: &Fmi, interface: c_int, s: S, env: usize) -> Component {
+    let c = if interface == CS { fmi.instantiate_cs("Helicopter2DOF", env) } else { fmi.instantiate_me("Helicopter2DOF", env) };
+    assert!(!c.is_null());
     unsafe {
         if s == Instantiated {
             return c;
@@ -66,6 +102,10 @@ fn instance_in(fmi: &Fmi, s: S, env: usize) -> Component {
             StepFailed => {
                 assert_eq!(fmi.set(c, 0, 1e300), OK);
                 assert_eq!((fmi.do_step)(c, 0.0, 1.0, 1), DISCARD);
+            }
+            ContinuousTimeMode => {
+                let f: unsafe extern "C" fn(Component) -> c_int = fmi.lib.get("fmi2EnterContinuousTimeMode");
+                assert_eq!(f(c), OK);
             }
             Terminated => assert_eq!((fmi.terminate)(c), OK),
             _ => {}
@@ -198,48 +238,56 @@ fn serialized() -> Vec<u8> {
 }
 
 #[test]
-fn every_function_in_every_state() {
+fn every_function_in_every_state_of_both_interfaces() {
     let fmi = Fmi::load();
     let mut checked = 0;
     let mut env = 400;
-    for (name, call) in calls() {
-        for s in STATES {
-            env += 1;
-            let c = instance_in(&fmi, s, env);
-            let before = messages(env).len();
-            let status = call(&fmi.lib, c);
-            let new: Vec<_> = messages(env).into_iter().skip(before).collect();
-            let state_refusal = new.iter().any(|m| m.2 == format!("{name}: not allowed in state {}", state_name(s)));
-            match allowed(name) {
-                Some(states) if states.contains(&s) => {
-                    assert!(!state_refusal, "{name} refused in {s:?}: {new:?}");
-                    assert!(status == OK || status == DISCARD, "{name} in {s:?} returned {status}: {new:?}");
+    for (interface, states) in [(CS, CS_STATES), (ME, ME_STATES)] {
+        for (name, call) in calls() {
+            for s in states {
+                env += 1;
+                let c = instance_in(&fmi, interface, s, env);
+                let before = messages(env).len();
+                let status = call(&fmi.lib, c);
+                let new: Vec<_> = messages(env).into_iter().skip(before).collect();
+                let said = |text: &str| new.iter().any(|m| m.2.starts_with(name) && m.2.contains(text));
+                let what = format!("{name} in {s:?} ({})", if interface == CS { "CS" } else { "ME" });
+                match expect(interface, name, s) {
+                    _ if not_provided(name) => {
+                        assert_eq!(status, ERROR, "{what}");
+                        assert!(said("not provided"), "{what}: {new:?}");
+                    }
+                    Expect::Works => {
+                        assert!(!said("not allowed in state"), "{what} refused: {new:?}");
+                        assert!(status == OK || status == DISCARD, "{what} returned {status}: {new:?}");
+                    }
+                    Expect::WrongState => {
+                        assert_eq!(status, ERROR, "{what} must be refused");
+                        assert!(said(&format!("not allowed in state {}", state_name(s))), "{what}: message must name function and state, got {new:?}");
+                    }
+                    Expect::WrongInterface => {
+                        assert_eq!(status, ERROR, "{what} must be refused");
+                        assert!(said("function; this instance was created for"), "{what}: {new:?}");
+                    }
                 }
-                Some(_) => {
-                    assert_eq!(status, ERROR, "{name} must be refused in {s:?}");
-                    assert!(state_refusal, "{name} in {s:?}: message must name function and state, got {new:?}");
-                }
-                None => {
-                    assert_eq!(status, ERROR, "{name} is not provided");
-                    assert!(new.iter().any(|m| m.2.starts_with(name) && m.2.contains("not provided")), "{new:?}");
-                }
+                // Refused calls leave the instance usable: free works in every state.
+                unsafe { (fmi.free)(c) };
+                checked += 1;
             }
-            // Refused calls leave the instance usable: free works in every state.
-            unsafe { (fmi.free)(c) };
-            checked += 1;
         }
     }
     // 44 functions less the two without a component, fmi2Instantiate and fmi2FreeInstance.
-    assert_eq!(checked, 40 * STATES.len());
+    assert_eq!(checked, 2 * 40 * 5);
 }
 
 #[test]
-fn free_instance_works_in_every_state_and_a_freed_pointer_is_refused() {
+fn free_instance_works_in_every_state_and_null_is_ignored() {
     let fmi = Fmi::load();
-    for s in STATES {
-        let c = instance_in(&fmi, s, 0);
-        unsafe { (fmi.free)(c) };
+    for (interface, states) in [(CS, CS_STATES), (ME, ME_STATES)] {
+        for s in states {
+            let c = instance_in(&fmi, interface, s, 0);
+            unsafe { (fmi.free)(c) };
+        }
     }
-    // NULL is ignored.
     unsafe { (fmi.free)(std::ptr::null_mut()) };
 }

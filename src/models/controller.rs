@@ -8,7 +8,7 @@
 //! right-hand sides of (24)–(27) constant over the step, the projected flow is exactly
 //! clamp(θ̂ + h·τ) on the box, so no integrator is needed.
 
-use crate::model::{Model, ModelInfo, StepFailure};
+use crate::model::{EventUpdate, Model, ModelInfo, StepFailure};
 use crate::models::helicopter::regressors;
 use crate::variables::Variable;
 use core::f64::consts::PI;
@@ -46,6 +46,13 @@ pub const HAT0: [u32; 9] = [66, 67, 68, 69, 70, 71, 72, 73, 74];
 pub const HAT_MIN: [u32; 9] = [75, 76, 77, 78, 79, 80, 81, 82, 83];
 pub const HAT_MAX: [u32; 9] = [84, 85, 86, 87, 88, 89, 90, 91, 92];
 pub const DET_B_MIN: u32 = 93;
+pub const SAMPLE_PERIOD: u32 = 94;
+pub const HYSTERESIS: u32 = 95;
+pub const MAX_EVENT_RATE: u32 = 96;
+/// Continuous states (Model Exchange): the nine estimates and the two integrals.
+pub const STATES: [u32; 11] = [22, 23, 24, 25, 26, 27, 28, 29, 30, Z_TRACK, U_TOTAL];
+/// Their derivatives, in the same order.
+pub const DER: [u32; 11] = [97, 98, 99, 100, 101, 102, 103, 104, 105, 106, 107];
 
 /// Initial estimates of Section IV; β̂2(0) is the row vector [−β̂2,1, β̂2,2] of eq. (23).
 pub const HAT0_DEFAULT: [f64; 9] = [0.322, 1.8436, 0.0007, 0.4374, 0.0014, 0.0506, 0.0506, -0.0645, 0.0810];
@@ -62,6 +69,8 @@ const MEASURED: [u32; 4] = [PITCH, YAW, PITCH_RATE, YAW_RATE];
 const ALL_INPUTS: &[u32] = &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
 const Z_NORM_INPUTS: &[u32] = &[0, 1, 2, 3, 4, 5, 7, 8];
 const NONE: &[u32] = &[];
+/// Derivatives of the estimates depend on every input and on the estimates (continuous mode).
+const EST_RATE_DEPS: &[u32] = &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 22, 23, 24, 25, 26, 27, 28, 29, 30];
 const DEG40: f64 = 40.0 * PI / 180.0;
 
 macro_rules! estimate_vars {
@@ -93,7 +102,7 @@ const fn est(i: usize, k: usize) -> Variable {
     EST[i][k]
 }
 
-pub static VARIABLES: [Variable; 94] = [
+pub static VARIABLES: [Variable; 108] = [
     Variable::input(PITCH, "pitch", 0.0, "Measured pitch angle x1").unit("rad").display("deg"),
     Variable::input(YAW, "yaw", 0.0, "Measured yaw angle x2").unit("rad").display("deg"),
     Variable::input(PITCH_RATE, "pitch_rate", 0.0, "Measured pitch rate x3").unit("rad/s"),
@@ -148,6 +157,23 @@ pub static VARIABLES: [Variable; 94] = [
     est(0, 2), est(1, 2), est(2, 2), est(3, 2), est(4, 2), est(5, 2), est(6, 2), est(7, 2), est(8, 2),
     est(0, 3), est(1, 3), est(2, 3), est(3, 3), est(4, 3), est(5, 3), est(6, 3), est(7, 3), est(8, 3),
     Variable::parameter(DET_B_MIN, "det_B_min", 1e-9, "Smallest det(B_hat) accepted; a step that would go below it is discarded"),
+    Variable::parameter(SAMPLE_PERIOD, "sample_period", 1e-3,
+        "Model Exchange: > 0 runs the sampled-data algorithm of Co-Simulation with time events every sample_period; 0 runs the continuous-time controller with quantizer state events. Co-Simulation samples at every communication point and ignores it").unit("s"),
+    Variable::parameter(HYSTERESIS, "quantizer_hysteresis", 0.01,
+        "Model Exchange, continuous mode only (beyond the paper): q(u) changes only once u is this far past a cell boundary, which bounds the switching rate when the loop slides along a boundary").unit("V"),
+    Variable::parameter(MAX_EVENT_RATE, "max_event_rate", 1e5,
+        "Model Exchange, continuous mode: more quantizer switches than this within one second of simulated time end the simulation with fmi2Discard (event storm guard)").unit("1/s"),
+    Variable::derivative(DER[0], "der(theta1_hat_1)", HAT[0], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[1], "der(theta1_hat_2)", HAT[1], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[2], "der(theta1_hat_3)", HAT[2], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[3], "der(theta2_hat_1)", HAT[3], "Proj{Gamma2 phi2 z4}, eq. (25)").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[4], "der(theta2_hat_2)", HAT[4], "Proj{Gamma2 phi2 z4}, eq. (25)").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[5], "der(beta1_hat_1)", HAT[5], "Proj{Gamma3 u z3}, eq. (26)").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[6], "der(beta1_hat_2)", HAT[6], "Proj{Gamma3 u z3}, eq. (26)").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[7], "der(beta2_hat_1)", HAT[7], "Proj{Gamma4 u z4}, eq. (27)").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[8], "der(beta2_hat_2)", HAT[8], "Proj{Gamma4 u z4}, eq. (27)").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[9], "der(z_track)", Z_TRACK, "z1^2 + z2^2, eq. (46)").unit("rad2").depends_on(&[0, 1, 4, 7]),
+    Variable::derivative(DER[10], "der(u_total)", U_TOTAL, "q(u1)^2 + q(u2)^2, eq. (47)").unit("V2").depends_on(EST_RATE_DEPS),
 ];
 
 pub static INFO: ModelInfo = ModelInfo {
@@ -155,6 +181,10 @@ pub static INFO: ModelInfo = ModelInfo {
     description: "Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)",
     variables: &VARIABLES,
     documentation: include_str!("controller.html"),
+    states: &STATES,
+    derivatives: &DER,
+    event_indicators: 2,
+    directional_derivatives: false,
     new: || Box::new(Controller::new()),
 };
 
@@ -177,10 +207,46 @@ pub fn delta(l: f64, u0: f64) -> f64 {
     if l == 0.0 { 0.0 } else { (u0 + 0.5 * l).max(0.5 * l) }
 }
 
+/// The cell [lo, hi) of eq. (8) whose level is `q`, in u.
+fn cell(q: f64, l: f64, u0: f64) -> (f64, f64) {
+    if q == 0.0 {
+        return (-(u0 + 0.5 * l), u0 + 0.5 * l);
+    }
+    let (lo, hi) = (q.abs() - 0.5 * l, q.abs() + 0.5 * l);
+    if q > 0.0 { (lo, hi) } else { (-hi, -lo) }
+}
+
+/// The neighbouring level of `q` above (`up`) or below it. Levels are numbered n ∈ ℤ with
+/// level(n) = sgn(n)·(u_{k,0} + |n|·l) and level(0) = 0 (eq. 8).
+fn neighbour(q: f64, l: f64, u0: f64, up: bool) -> f64 {
+    let n = if q == 0.0 { 0.0 } else { ((q.abs() - u0) / l).round().copysign(q) };
+    let m = if up { n + 1.0 } else { n - 1.0 };
+    if m == 0.0 { 0.0 } else { (u0 + m.abs() * l).copysign(m) }
+}
+
+/// How the controller runs: Co-Simulation, or Model Exchange sampled or continuous.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Mode {
+    CoSimulation,
+    Sampled,
+    Continuous,
+}
+
 pub struct Controller {
     v: Vec<f64>,
+    model_exchange: bool,
     initialized: bool,
+    /// τ of eqs. (24)–(27) at the last sample, before Γ and projection.
+    tau: [f64; 9],
+    /// Model Exchange, sampled mode: start time and index of the last sample.
+    t0: f64,
+    sample_index: f64,
+    /// Model Exchange, continuous mode: the current one-second window and its switch count.
+    window: f64,
+    switches: f64,
 }
+
+const HIDDEN: usize = 15;
 
 impl Default for Controller {
     fn default() -> Self {
@@ -190,7 +256,16 @@ impl Default for Controller {
 
 impl Controller {
     pub fn new() -> Self {
-        let mut c = Controller { v: INFO.start_values(), initialized: false };
+        let mut c = Controller {
+            v: INFO.start_values(),
+            model_exchange: false,
+            initialized: false,
+            tau: [0.0; 9],
+            t0: 0.0,
+            sample_index: 0.0,
+            window: 0.0,
+            switches: 0.0,
+        };
         c.update_parameters();
         c.update_outputs(0.0);
         c
@@ -204,8 +279,25 @@ impl Controller {
         self.v[vr as usize] = value;
     }
 
+    fn mode(&self) -> Mode {
+        match (self.model_exchange, self.r(SAMPLE_PERIOD) > 0.0) {
+            (false, _) => Mode::CoSimulation,
+            (true, true) => Mode::Sampled,
+            (true, false) => Mode::Continuous,
+        }
+    }
+
+    /// The estimates used by the control law: the states clamped to their box. In
+    /// Co-Simulation they are always inside; a Model Exchange integrator may overshoot a bound
+    /// by its tolerance.
     fn estimates(&self) -> [f64; 9] {
-        HAT.map(|vr| self.r(vr))
+        core::array::from_fn(|i| self.project(i, self.r(HAT[i])))
+    }
+
+    /// The box of estimate i. Not `f64::clamp`: before validation the bounds may be crossed,
+    /// and a panic is no answer to a bad parameter.
+    fn project(&self, i: usize, x: f64) -> f64 {
+        x.max(self.r(HAT_MIN[i])).min(self.r(HAT_MAX[i]))
     }
 
     /// det B̂ with B̂ = [β̂1; β̂2] (eq. 20) and β̂2 = [−β̂2,1, β̂2,2] (eq. 23).
@@ -240,6 +332,76 @@ impl Controller {
     fn measured(&self) -> [f64; 4] {
         MEASURED.map(|vr| self.r(vr))
     }
+
+    /// The control law at time t from the current inputs and estimates: z (9)–(14), u (19)–(23),
+    /// and τ of (24)–(27). With `requantize`, q(u) follows eq. (8); otherwise the quantizer keeps
+    /// its level (Model Exchange, continuous mode, where q changes only at events).
+    fn sample(&mut self, t: f64, requantize: bool) {
+        let x = self.measured();
+        let r = self.reference(t);
+        let [c1, c2, c3, c4] = C.map(|vr| self.r(vr));
+        let hat = self.estimates();
+        let z1 = x[0] - r[0]; // (9)
+        let z2 = x[1] - r[3]; // (10)
+        let z3 = x[2] + c1 * z1 - r[1]; // (11) with alpha1 = -c1 z1 (13)
+        let z4 = x[3] + c2 * z2 - r[4]; // (12) with alpha2 = -c2 z2 (14)
+        let (phi1, phi2) = regressors(&x, self.r(PHI2_PRINTED) != 0.0); // (4)
+        let phi1_theta = phi1[0] * hat[0] + phi1[1] * hat[1] + phi1[2] * hat[2];
+        let phi2_theta = phi2[0] * hat[3] + phi2[1] * hat[4];
+        let ub1 = -z1 - phi1_theta - c3 * z3 - c1 * (x[2] - r[1]) + r[2]; // (21)
+        let ub2 = -z2 - phi2_theta - c4 * z4 - c2 * (x[3] - r[4]) + r[5]; // (22)
+        // u = B̂⁻¹ ū (19) with rows β̂1 = [β̂11, β̂12], β̂2 = [−β̂21, β̂22] (20), (23).
+        let det = Self::det(&hat);
+        let u1 = (hat[8] * ub1 - hat[6] * ub2) / det;
+        let u2 = (-hat[7] * ub1 + hat[5] * ub2) / det;
+        let (q1, q2) = if requantize {
+            (quantize(u1, self.r(L[0]), self.r(U0[0])), quantize(u2, self.r(L[1]), self.r(U0[1]))) // (8)
+        } else {
+            (self.r(U[0]), self.r(U[1]))
+        };
+        for (vr, value) in [
+            (Z[0], z1), (Z[1], z2), (Z[2], z3), (Z[3], z4),
+            (Z_NORM, (z1 * z1 + z2 * z2 + z3 * z3 + z4 * z4).sqrt()),
+            (U_UNQUANTIZED[0], u1), (U_UNQUANTIZED[1], u2),
+            (U[0], q1), (U[1], q2),
+            (D[0], q1 - u1), (D[1], q2 - u2), // (39)
+            (DET_B_HAT, det),
+        ] {
+            self.set(vr, value);
+        }
+        for (vr, value) in REF.into_iter().zip(r) {
+            self.set(vr, value);
+        }
+        // τ of the update laws: φ1 z3 (24), φ2 z4 (25), u z3 (26), u z4 (27).
+        self.tau = [phi1[0] * z3, phi1[1] * z3, phi1[2] * z3, phi2[0] * z4, phi2[1] * z4, u1 * z3, u2 * z3, u1 * z4, u2 * z4];
+    }
+
+    /// Derivatives of the states from the last sample: Proj{Γτ} (element-wise box projection,
+    /// which satisfies (28) for diagonal Γ) and the integrands of (46), (47).
+    fn rates(&mut self) {
+        for i in 0..9 {
+            let rate = self.r(GAMMA[i]) * self.tau[i];
+            let x = self.r(HAT[i]);
+            let blocked = (x <= self.r(HAT_MIN[i]) && rate < 0.0) || (x >= self.r(HAT_MAX[i]) && rate > 0.0);
+            self.set(DER[i], if blocked { 0.0 } else { rate });
+        }
+        let (z1, z2, q1, q2) = (self.r(Z[0]), self.r(Z[1]), self.r(U[0]), self.r(U[1]));
+        self.set(DER[9], z1 * z1 + z2 * z2); // (46)
+        self.set(DER[10], q1 * q1 + q2 * q2); // (47), applied voltages
+    }
+
+    /// Continuous mode: the distance of u_k, inside its cell widened by the hysteresis, to the
+    /// nearer edge; it crosses zero when u_k leaves the cell.
+    fn indicator(&self, k: usize) -> f64 {
+        let (l, u0) = (self.r(L[k]), self.r(U0[k]));
+        if l == 0.0 {
+            return 1.0;
+        }
+        let half = 0.5 * self.r(HYSTERESIS);
+        let (lo, hi) = cell(self.r(U[k]), l, u0);
+        let u = self.r(U_UNQUANTIZED[k]);
+        (u - (lo - half)).min((hi + half) - u)
+    }
 }
 
 impl Model for Controller {
@@ -253,11 +415,20 @@ impl Model for Controller {
         &mut self.v
     }
 
+    fn configure(&mut self, model_exchange: bool) {
+        self.model_exchange = model_exchange;
+    }
+
     fn validate(&self) -> Result<(), String> {
         let name = |vr: u32| VARIABLES[vr as usize].name;
-        for vr in C.into_iter().chain(GAMMA) {
+        for vr in C.into_iter().chain(GAMMA).chain([MAX_EVENT_RATE]) {
             if self.r(vr) <= 0.0 {
                 return Err(format!("{} must be positive, is {}", name(vr), self.r(vr)));
+            }
+        }
+        for vr in [SAMPLE_PERIOD, HYSTERESIS, REF_GEN[1], REF_GEN[4]] {
+            if self.r(vr) < 0.0 {
+                return Err(format!("{} must not be negative, is {}", name(vr), self.r(vr)));
             }
         }
         for k in 0..2 {
@@ -287,11 +458,6 @@ impl Model for Controller {
         if det0 < det_min {
             return Err(format!("det(B_hat(0)) = {det0} is below det_B_min = {det_min}: B_hat(0) must be invertible (eq. 19)"));
         }
-        for vr in [REF_GEN[1], REF_GEN[4]] {
-            if self.r(vr) < 0.0 {
-                return Err(format!("{} must not be negative", name(vr)));
-            }
-        }
         Ok(())
     }
 
@@ -307,74 +473,43 @@ impl Model for Controller {
     }
 
     fn update_outputs(&mut self, t: f64) {
-        let x = self.measured();
-        let r = self.reference(t);
-        let [c1, c2, c3, c4] = C.map(|vr| self.r(vr));
-        let hat = self.estimates();
-        let z1 = x[0] - r[0]; // (9)
-        let z2 = x[1] - r[3]; // (10)
-        let z3 = x[2] + c1 * z1 - r[1]; // (11) with alpha1 = -c1 z1 (13)
-        let z4 = x[3] + c2 * z2 - r[4]; // (12) with alpha2 = -c2 z2 (14)
-        let (phi1, phi2) = regressors(&x, self.r(PHI2_PRINTED) != 0.0); // (4)
-        let phi1_theta = phi1[0] * hat[0] + phi1[1] * hat[1] + phi1[2] * hat[2];
-        let phi2_theta = phi2[0] * hat[3] + phi2[1] * hat[4];
-        let ub1 = -z1 - phi1_theta - c3 * z3 - c1 * (x[2] - r[1]) + r[2]; // (21)
-        let ub2 = -z2 - phi2_theta - c4 * z4 - c2 * (x[3] - r[4]) + r[5]; // (22)
-        // u = B̂⁻¹ ū (19) with rows β̂1 = [β̂11, β̂12], β̂2 = [−β̂21, β̂22] (20), (23).
-        let det = Self::det(&hat);
-        let u1 = (hat[8] * ub1 - hat[6] * ub2) / det;
-        let u2 = (-hat[7] * ub1 + hat[5] * ub2) / det;
-        let q1 = quantize(u1, self.r(L[0]), self.r(U0[0])); // (8)
-        let q2 = quantize(u2, self.r(L[1]), self.r(U0[1]));
-        for (vr, value) in [
-            (Z[0], z1), (Z[1], z2), (Z[2], z3), (Z[3], z4),
-            (Z_NORM, (z1 * z1 + z2 * z2 + z3 * z3 + z4 * z4).sqrt()),
-            (U_UNQUANTIZED[0], u1), (U_UNQUANTIZED[1], u2),
-            (U[0], q1), (U[1], q2),
-            (D[0], q1 - u1), (D[1], q2 - u2), // (39)
-            (DET_B_HAT, det),
-        ] {
-            self.set(vr, value);
+        match (self.initialized, self.mode()) {
+            // Co-Simulation samples whenever inputs are set at a communication point; during
+            // initialization every mode computes its initial outputs that way.
+            (false, _) | (true, Mode::CoSimulation) => self.sample(t, true),
+            // Sampled mode: outputs and τ are held between the sample events.
+            (true, Mode::Sampled) => {}
+            // Continuous mode: u follows the inputs; q keeps its level until an event.
+            (true, Mode::Continuous) => self.sample(t, false),
         }
-        for (vr, value) in REF.into_iter().zip(r) {
-            self.set(vr, value);
-        }
+        self.rates();
     }
 
     fn exit_initialization(&mut self, t: f64) {
         self.update_parameters();
         self.initialized = true;
-        self.update_outputs(t);
+        self.t0 = t;
+        self.sample_index = 0.0;
+        self.window = t.floor();
+        self.switches = 0.0;
+        self.sample(t, true);
+        self.rates();
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
-        // The outputs hold the values at t_k (the instance refreshed them before this call).
-        let x = self.measured();
-        let (phi1, phi2) = regressors(&x, self.r(PHI2_PRINTED) != 0.0);
-        let (z3, z4) = (self.r(Z[2]), self.r(Z[3]));
-        let u = U_UNQUANTIZED.map(|vr| self.r(vr));
-        // τ of the update laws: Γ1 φ1 z3 (24), Γ2 φ2 z4 (25), Γ3 u z3 (26), Γ4 u z4 (27).
-        let tau_dir = [
-            phi1[0] * z3, phi1[1] * z3, phi1[2] * z3,
-            phi2[0] * z4, phi2[1] * z4,
-            u[0] * z3, u[1] * z3,
-            u[0] * z4, u[1] * z4,
-        ];
+        // The outputs and τ hold the values at t_k (the instance refreshed them before this call).
+        // With τ constant over the step, the projected flow is exactly the clamped Euler step.
         let mut hat = self.estimates();
         for i in 0..9 {
-            let step = h * self.r(GAMMA[i]) * tau_dir[i];
-            // Proj: element-wise box projection, which satisfies (28) for diagonal Γ.
-            hat[i] = (hat[i] + step).clamp(self.r(HAT_MIN[i]), self.r(HAT_MAX[i]));
+            hat[i] = self.project(i, hat[i] + h * self.r(GAMMA[i]) * self.tau[i]);
         }
         let det = Self::det(&hat);
         if !(det >= self.r(DET_B_MIN)) {
             return Err(StepFailure(format!(
                 "det(B_hat) would fall to {det:e} at t = {}, below det_B_min = {:e}", t + h, self.r(DET_B_MIN))));
         }
-        let (z1, z2) = (self.r(Z[0]), self.r(Z[1]));
-        let (q1, q2) = (self.r(U[0]), self.r(U[1]));
-        let z_track = self.r(Z_TRACK) + h * (z1 * z1 + z2 * z2); // (46)
-        let u_total = self.r(U_TOTAL) + h * (q1 * q1 + q2 * q2); // (47), applied voltages
+        let z_track = self.r(Z_TRACK) + h * self.r(DER[9]); // (46)
+        let u_total = self.r(U_TOTAL) + h * self.r(DER[10]); // (47)
         if !(z_track.is_finite() && u_total.is_finite()) {
             return Err(StepFailure(format!("metrics became non-finite at t = {}", t + h)));
         }
@@ -386,19 +521,100 @@ impl Model for Controller {
         Ok(())
     }
 
+    fn event_indicators(&mut self, _t: f64, out: &mut [f64]) {
+        let continuous = self.mode() == Mode::Continuous;
+        for (k, z) in out.iter_mut().enumerate().take(2) {
+            *z = if continuous { self.indicator(k) } else { 1.0 };
+        }
+    }
+
+    fn event_update(&mut self, t: f64) -> Result<EventUpdate, StepFailure> {
+        match self.mode() {
+            Mode::CoSimulation => Ok(EventUpdate::default()),
+            Mode::Sampled => {
+                let period = self.r(SAMPLE_PERIOD);
+                // Sample times are t0 + k·T computed from k, so they do not drift.
+                let next = self.t0 + (self.sample_index + 1.0) * period;
+                if t >= next - 1e-9 * period {
+                    self.sample_index = ((t - self.t0) / period + 1e-6).floor();
+                    self.sample(t, true);
+                    self.rates();
+                }
+                Ok(EventUpdate { states_changed: false, next_event_time: Some(self.t0 + (self.sample_index + 1.0) * period) })
+            }
+            Mode::Continuous => {
+                self.sample(t, false);
+                let mut switched = false;
+                for k in 0..2 {
+                    let (l, u0) = (self.r(L[k]), self.r(U0[k]));
+                    if l == 0.0 {
+                        continue;
+                    }
+                    let u = self.r(U_UNQUANTIZED[k]);
+                    let q = self.r(U[k]);
+                    // Left the (widened) cell, or on its edge as located by the importer.
+                    if self.indicator(k) <= 1e-9 * (1.0 + u.abs()) {
+                        let mut q_new = quantize(u, l, u0);
+                        if q_new == q {
+                            let (lo, hi) = cell(q, l, u0);
+                            q_new = neighbour(q, l, u0, u > 0.5 * (lo + hi));
+                        }
+                        self.set(U[k], q_new);
+                        self.set(D[k], q_new - u);
+                        switched = true;
+                    }
+                }
+                if switched {
+                    if t.floor() != self.window {
+                        self.window = t.floor();
+                        self.switches = 0.0;
+                    }
+                    self.switches += 1.0;
+                    if self.switches > self.r(MAX_EVENT_RATE) {
+                        return Err(StepFailure(format!(
+                            "more than {} quantizer switches within one second of simulated time (at t = {t}): the loop slides along a quantization boundary; use the sampled mode (sample_period > 0) or a larger quantizer_hysteresis",
+                            self.r(MAX_EVENT_RATE))));
+                    }
+                    self.rates();
+                }
+                Ok(EventUpdate::default())
+            }
+        }
+    }
+
+    fn nominals(&self, out: &mut [f64]) {
+        // Integrators scale their absolute tolerance by these: the estimates span 0.0007 … 1.8.
+        for (i, n) in out.iter_mut().enumerate() {
+            *n = match i {
+                0..9 => self.r(HAT0[i]).abs().max(1e-6),
+                9 => 1e-4,
+                _ => 1e3,
+            };
+        }
+    }
+
     fn save_hidden(&self, out: &mut Vec<f64>) {
         out.push(self.initialized as u8 as f64);
+        out.extend_from_slice(&self.tau);
+        out.extend_from_slice(&[self.t0, self.sample_index, self.window, self.switches]);
+        out.push(self.model_exchange as u8 as f64);
     }
 
     fn check_hidden(&self, hidden: &[f64]) -> Result<(), String> {
-        match hidden {
-            [f] if *f == 0.0 || *f == 1.0 => Ok(()),
-            _ => Err("expected the initialization flag".into()),
+        let flag = |x: f64| x == 0.0 || x == 1.0;
+        if hidden.len() != HIDDEN || !flag(hidden[0]) || !flag(hidden[HIDDEN - 1]) || hidden.iter().any(|x| !x.is_finite()) {
+            return Err("malformed controller state".into());
         }
+        if (hidden[HIDDEN - 1] == 1.0) != self.model_exchange {
+            return Err("the state was saved by an instance of the other interface type".into());
+        }
+        Ok(())
     }
 
     fn restore_hidden(&mut self, hidden: &[f64]) {
         self.initialized = hidden[0] == 1.0;
+        self.tau.copy_from_slice(&hidden[1..10]);
+        [self.t0, self.sample_index, self.window, self.switches] = [hidden[10], hidden[11], hidden[12], hidden[13]];
     }
 }
 
@@ -431,6 +647,22 @@ mod tests {
         c.update_parameters();
         let mu = c.r(MU);
         assert!((mu - 0.0210).abs() < 5e-4, "mu = {mu}");
+    }
+
+    #[test]
+    fn cells_and_neighbours_tile_the_line() {
+        for (l, u0) in [(1.0, 0.0), (0.5, 0.2), (1.5, -0.3)] {
+            let mut q = 0.0;
+            for _ in 0..5 {
+                let up = neighbour(q, l, u0, true);
+                assert!((cell(q, l, u0).1 - cell(up, l, u0).0).abs() < 1e-12, "cells of {q} and {up} touch");
+                assert_eq!(neighbour(up, l, u0, false), q);
+                let (lo, hi) = cell(up, l, u0);
+                assert_eq!(quantize(0.5 * (lo + hi), l, u0), up);
+                q = up;
+            }
+            assert_eq!(neighbour(0.0, l, u0, false), -neighbour(0.0, l, u0, true));
+        }
     }
 
     #[test]

@@ -33,6 +33,9 @@ pub const BETA11: u32 = 24;
 pub const BETA12: u32 = 25;
 pub const BETA21: u32 = 26;
 pub const BETA22: u32 = 27;
+/// Derivatives of the four states (Model Exchange), in the order of `STATES`.
+pub const DER: [u32; 4] = [28, 29, 30, 31];
+pub const STATES: [u32; 4] = [PITCH, YAW, PITCH_RATE, YAW_RATE];
 
 /// The physical set that reproduces the paper's initial estimates exactly (the paper's
 /// simulation assumed β = β̂(0)); derived here in full double precision because rounded values
@@ -53,19 +56,17 @@ pub mod defaults {
     pub const K_YY: f64 = 0.081 * I_Y;
 }
 
-const DEPS_NONE: &[u32] = &[];
-
-pub static VARIABLES: [Variable; 28] = [
+pub static VARIABLES: [Variable; 32] = [
     Variable::input(U1, "u1", 0.0, "Voltage applied to the main (pitch) motor, q(u1)").unit("V"),
     Variable::input(U2, "u2", 0.0, "Voltage applied to the tail (yaw) motor, q(u2)").unit("V"),
     Variable::state_output(PITCH, "pitch", 0.0, "Pitch angle x1 = ϑ (eq. 1); start value is ϑ(0)")
-        .unit("rad").display("deg").depends_on(DEPS_NONE),
+        .unit("rad").display("deg").depends_on(&[PITCH]),
     Variable::state_output(YAW, "yaw", 0.0, "Yaw angle x2 = ψ (eq. 1); start value is ψ(0)")
-        .unit("rad").display("deg").depends_on(DEPS_NONE),
+        .unit("rad").display("deg").depends_on(&[YAW]),
     Variable::state_output(PITCH_RATE, "pitch_rate", 0.0, "Pitch rate x3 (eq. 1); start value is x3(0)")
-        .unit("rad/s").depends_on(DEPS_NONE),
+        .unit("rad/s").depends_on(&[PITCH_RATE]),
     Variable::state_output(YAW_RATE, "yaw_rate", 0.0, "Yaw rate x4 (eq. 1); start value is x4(0)")
-        .unit("rad/s").depends_on(DEPS_NONE),
+        .unit("rad/s").depends_on(&[YAW_RATE]),
     Variable::parameter(M, "m", defaults::M, "Total mass of the Aero body").unit("kg"),
     Variable::parameter(G, "g", defaults::G, "Gravitational acceleration").unit("m/s2"),
     Variable::parameter(L_CM, "l_cm", defaults::L_CM, "Distance from the pivot to the centre of mass").unit("m"),
@@ -90,6 +91,12 @@ pub static VARIABLES: [Variable; 28] = [
     Variable::calculated(BETA12, "beta12", "β1,2 = K_py/(I_p + m l_cm²), eq. (6)"),
     Variable::calculated(BETA21, "beta21", "β2,1 = K_yp/I_y, eq. (7)"),
     Variable::calculated(BETA22, "beta22", "β2,2 = K_yy/I_y, eq. (7)"),
+    Variable::derivative(DER[0], "der(pitch)", PITCH, "dx1/dt = x3, eq. (3)").unit("rad/s").depends_on(&[PITCH_RATE]),
+    Variable::derivative(DER[1], "der(yaw)", YAW, "dx2/dt = x4, eq. (3)").unit("rad/s").depends_on(&[YAW_RATE]),
+    Variable::derivative(DER[2], "der(pitch_rate)", PITCH_RATE, "dx3/dt = phi1' theta1 + beta11 u1 + beta12 u2, eq. (3)")
+        .unit("rad/s2").depends_on(&[U1, U2, PITCH, PITCH_RATE, YAW_RATE]),
+    Variable::derivative(DER[3], "der(yaw_rate)", YAW_RATE, "dx4/dt = phi2' theta2 - beta21 u1 + beta22 u2, eq. (3); depends on yaw only with phi2_printed")
+        .unit("rad/s2").depends_on(&[U1, U2, PITCH, YAW, PITCH_RATE, YAW_RATE]),
 ];
 
 pub static INFO: ModelInfo = ModelInfo {
@@ -97,6 +104,10 @@ pub static INFO: ModelInfo = ModelInfo {
     description: "Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)",
     variables: &VARIABLES,
     documentation: include_str!("helicopter.html"),
+    states: &STATES,
+    derivatives: &DER,
+    event_indicators: 0,
+    directional_derivatives: true,
     new: || Box::new(Helicopter::new()),
 };
 
@@ -119,6 +130,25 @@ pub fn regressors(x: &[f64; 4], phi2_printed: bool) -> ([f64; 3], [f64; 2]) {
 }
 
 impl Coefficients {
+    /// ∂f/∂x (4×4) and ∂f/∂v (4×2) of eq. (3) with (4), analytically.
+    pub fn jacobian(&self, x: &[f64; 4]) -> ([[f64; 4]; 4], [[f64; 2]; 4]) {
+        let (s, c) = x[0].sin_cos();
+        let (cs, c2) = (c * s, c * c - s * s); // d(cos·sin)/dx1 = cos 2x1
+        let [t11, t12, t13] = self.theta1;
+        let [t21, t22] = self.theta2;
+        let mut dx = [[0.0; 4]; 4];
+        dx[0][2] = 1.0;
+        dx[1][3] = 1.0;
+        dx[2] = [-t12 * c + t13 * x[3] * x[3] * c2, 0.0, -t11, 2.0 * t13 * x[3] * cs];
+        let coriolis = if self.phi2_printed { x[1] } else { x[2] };
+        dx[3][0] = -t22 * coriolis * x[3] * c2;
+        dx[3][if self.phi2_printed { 1 } else { 2 }] = -t22 * x[3] * cs;
+        dx[3][3] = -t21 - t22 * coriolis * cs;
+        let b = self.beta;
+        let dv = [[0.0; 2], [0.0; 2], [b[0][0], b[0][1]], [-b[1][0], b[1][1]]];
+        (dx, dv)
+    }
+
     /// dx/dt of eq. (3) for applied voltages v.
     pub fn rhs(&self, x: &[f64; 4], v: [f64; 2]) -> [f64; 4] {
         let (phi1, phi2) = regressors(x, self.phi2_printed);
@@ -223,7 +253,33 @@ impl Model for Helicopter {
     }
 
     fn update_outputs(&mut self, _t: f64) {
-        // The outputs are the states: nothing depends directly on the inputs.
+        // The outputs are the states; only the derivatives (Model Exchange) are computed.
+        let dx = self.coefficients().rhs(&self.state(), [self.r(U1), self.r(U2)]);
+        for (vr, d) in DER.into_iter().zip(dx) {
+            self.v[vr as usize] = d;
+        }
+    }
+
+    fn partial(&self, unknown: u32, known: u32) -> Option<f64> {
+        let row = DER.iter().position(|&d| d == unknown);
+        let out = STATES.iter().position(|&s| s == unknown);
+        let state = STATES.iter().position(|&s| s == known);
+        let input = [U1, U2].iter().position(|&u| u == known);
+        if let Some(i) = out {
+            // Outputs are the states themselves.
+            return match (state, input) {
+                (Some(j), _) => Some((i == j) as u8 as f64),
+                (None, Some(_)) => Some(0.0),
+                _ => None,
+            };
+        }
+        let i = row?;
+        let (dx, dv) = self.coefficients().jacobian(&self.state());
+        match (state, input) {
+            (Some(j), _) => Some(dx[i][j]),
+            (None, Some(j)) => Some(dv[i][j]),
+            _ => None,
+        }
     }
 
     fn exit_initialization(&mut self, _t: f64) {

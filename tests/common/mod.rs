@@ -150,11 +150,20 @@ impl Fmi {
 
     /// A Co-Simulation instance of `id` with the recording logger and environment `env`.
     pub fn instantiate_cs(&self, id: &str, env: usize) -> Component {
+        self.instantiate_as(id, env, 1)
+    }
+
+    /// A Model Exchange instance, likewise.
+    pub fn instantiate_me(&self, id: &str, env: usize) -> Component {
+        self.instantiate_as(id, env, 0)
+    }
+
+    pub fn instantiate_as(&self, id: &str, env: usize, fmu_type: c_int) -> Component {
         let info = aero_fmu::models::by_identifier(id).unwrap();
         let guid = CString::new(aero_fmu::model_description::guid(info)).unwrap();
         let cb = Callbacks { logger: Some(record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: env as *mut c_void };
         let name = CString::new(format!("{id}_{env}")).unwrap();
-        unsafe { (self.instantiate)(name.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0) }
+        unsafe { (self.instantiate)(name.as_ptr(), fmu_type, guid.as_ptr(), std::ptr::null(), &cb, 0, 0) }
     }
 
     pub fn set(&self, c: Component, vr: u32, x: f64) -> c_int {
