@@ -176,6 +176,11 @@ impl Fmi {
         x
     }
 
+    /// The start value of a variable of either model, from the table.
+    pub fn get_start(&self, vr: u32) -> f64 {
+        aero_fmu::models::helicopter::VARIABLES[vr as usize].start.unwrap()
+    }
+
     pub fn initialize(&self, c: Component, start: f64) {
         unsafe {
             assert_eq!((self.setup)(c, 0, 0.0, start, 0, 0.0), OK);

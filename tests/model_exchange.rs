@@ -1,0 +1,259 @@
+//! Model Exchange through the real shared library: the plant's analytic Jacobian against
+//! central finite differences, event handling of the controller, and FMU state in ME.
+
+mod common;
+use aero_fmu::models::{controller, helicopter};
+use common::*;
+use std::ffi::{c_int, c_void};
+
+struct Me {
+    enter_ct: unsafe extern "C" fn(Component) -> c_int,
+    enter_event: unsafe extern "C" fn(Component) -> c_int,
+    set_states: unsafe extern "C" fn(Component, *const f64, usize) -> c_int,
+    get_states: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+    derivatives: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+    indicators: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+    set_time: unsafe extern "C" fn(Component, f64) -> c_int,
+    new_discrete: unsafe extern "C" fn(Component, *mut EventInfo) -> c_int,
+    directional: unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int,
+}
+
+#[repr(C)]
+#[derive(Default, Debug)]
+struct EventInfo {
+    new_discrete_states_needed: c_int,
+    terminate_simulation: c_int,
+    nominals_changed: c_int,
+    values_changed: c_int,
+    next_event_time_defined: c_int,
+    next_event_time: f64,
+}
+
+impl Me {
+    fn load(lib: &Library) -> Me {
+        unsafe {
+            Me {
+                enter_ct: lib.get("fmi2EnterContinuousTimeMode"),
+                enter_event: lib.get("fmi2EnterEventMode"),
+                set_states: lib.get("fmi2SetContinuousStates"),
+                get_states: lib.get("fmi2GetContinuousStates"),
+                derivatives: lib.get("fmi2GetDerivatives"),
+                indicators: lib.get("fmi2GetEventIndicators"),
+                set_time: lib.get("fmi2SetTime"),
+                new_discrete: lib.get("fmi2NewDiscreteStates"),
+                directional: lib.get("fmi2GetDirectionalDerivative"),
+            }
+        }
+    }
+}
+
+/// xorshift64*: reproducible random numbers without another dependency.
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let r = (self.0.wrapping_mul(0x2545F4914F6CDD1D) >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * r
+    }
+}
+
+#[test]
+fn plant_jacobian_matches_central_differences() {
+    let fmi = Fmi::load();
+    let me = Me::load(&fmi.lib);
+    let mut rng = Rng(0x9E3779B97F4A7C15);
+    let unknowns = [helicopter::DER[0], helicopter::DER[1], helicopter::DER[2], helicopter::DER[3], helicopter::PITCH, helicopter::YAW];
+    let knowns = [helicopter::PITCH, helicopter::YAW, helicopter::PITCH_RATE, helicopter::YAW_RATE, helicopter::U1, helicopter::U2];
+    let mut worst: f64 = 0.0;
+    for case in 0..200 {
+        let c = fmi.instantiate_me("Helicopter2DOF", 0);
+        let printed = case % 2 == 1;
+        unsafe {
+            assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            // Random physical parameters around the defaults, both forms of φ2.
+            for vr in [helicopter::M, helicopter::L_CM, helicopter::I_P, helicopter::I_Y, helicopter::D_VP, helicopter::D_VY, helicopter::K_PP, helicopter::K_PY, helicopter::K_YP, helicopter::K_YY] {
+                let v = fmi.get_start(vr);
+                assert_eq!(fmi.set(c, vr, v * rng.uniform(0.5, 1.5)), OK);
+            }
+            assert_eq!((fmi.set_boolean)(c, &helicopter::PHI2_PRINTED, 1, &(printed as c_int)), OK);
+            assert_eq!((fmi.enter_init)(c), OK);
+            assert_eq!((fmi.exit_init)(c), OK);
+            assert_eq!((me.enter_ct)(c), OK);
+        }
+        let x = [rng.uniform(-1.2, 1.2), rng.uniform(-3.0, 3.0), rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)];
+        let u = [rng.uniform(-20.0, 20.0), rng.uniform(-20.0, 20.0)];
+        // f(point): derivatives and the two angle outputs at states/inputs `p`.
+        let eval = |p: &[f64; 6]| -> [f64; 6] {
+            let mut d = [0.0; 4];
+            unsafe {
+                assert_eq!((me.set_states)(c, p.as_ptr(), 4), OK);
+                assert_eq!((fmi.set_real)(c, [helicopter::U1, helicopter::U2].as_ptr(), 2, p[4..].as_ptr()), OK);
+                assert_eq!((me.derivatives)(c, d.as_mut_ptr(), 4), OK);
+            }
+            [d[0], d[1], d[2], d[3], p[0], p[1]]
+        };
+        let point = [x[0], x[1], x[2], x[3], u[0], u[1]];
+        eval(&point);
+        for (j, &known) in knowns.iter().enumerate() {
+            let mut column = [0.0; 6];
+            unsafe {
+                assert_eq!((me.directional)(c, unknowns.as_ptr(), 6, &known, 1, &1.0, column.as_mut_ptr()), OK);
+            }
+            let h = 1e-6 * point[j].abs().max(1.0);
+            let (mut plus, mut minus) = (point, point);
+            plus[j] += h;
+            minus[j] -= h;
+            let (fp, fm) = (eval(&plus), eval(&minus));
+            eval(&point);
+            for i in 0..6 {
+                let fd = (fp[i] - fm[i]) / (2.0 * h);
+                // Relative to the size of the derivative's row, so that exact zeros compare too.
+                let scale = fd.abs().max(1e-3);
+                let err = (column[i] - fd).abs() / scale;
+                worst = worst.max(err);
+                assert!(err < 1e-6, "case {case}: d{}/d{} = {} analytic vs {fd} central difference", unknowns[i], known, column[i]);
+            }
+        }
+        unsafe { (fmi.free)(c) };
+    }
+    eprintln!("largest relative difference analytic vs central differences: {worst:e}");
+}
+
+#[test]
+fn directional_derivative_refuses_what_it_cannot_answer() {
+    let fmi = Fmi::load();
+    let me = Me::load(&fmi.lib);
+    let p = fmi.instantiate_me("Helicopter2DOF", 501);
+    let c = fmi.instantiate_me("QuantizedAdaptiveController", 501);
+    fmi.initialize(p, 0.0);
+    fmi.initialize(c, 0.0);
+    let mut out = 0.0;
+    unsafe {
+        // A parameter is no known; the controller provides no directional derivatives.
+        assert_eq!((me.directional)(p, &helicopter::DER[2], 1, &helicopter::M, 1, &1.0, &mut out), ERROR);
+        assert_eq!((me.directional)(p, &helicopter::DER[2], 1, &helicopter::U1, 1, &f64::NAN, &mut out), ERROR);
+        assert_eq!((me.directional)(c, &controller::U[0], 1, &controller::PITCH, 1, &1.0, &mut out), ERROR);
+        (fmi.free)(p);
+        (fmi.free)(c);
+    }
+    let msgs = messages(501);
+    assert!(msgs.iter().any(|m| m.2.contains("providesDirectionalDerivative is false")), "{msgs:?}");
+}
+
+#[test]
+fn sampled_controller_announces_time_events_and_holds_its_output() {
+    let fmi = Fmi::load();
+    let me = Me::load(&fmi.lib);
+    let c = fmi.instantiate_me("QuantizedAdaptiveController", 502);
+    fmi.initialize(c, 0.0);
+    let mut info = EventInfo::default();
+    unsafe {
+        assert_eq!((me.new_discrete)(c, &mut info), OK);
+        assert_eq!(info.next_event_time_defined, 1);
+        assert!((info.next_event_time - 1e-3).abs() < 1e-15, "{info:?}");
+        assert_eq!((me.enter_ct)(c), OK);
+        let u0 = fmi.get(c, controller::U[0]);
+        // Between samples the output is held although the inputs move.
+        assert_eq!((me.set_time)(c, 0.5e-3), OK);
+        assert_eq!(fmi.set(c, controller::PITCH, 0.2), OK);
+        assert_eq!(fmi.get(c, controller::U[0]), u0);
+        // At the sample, the new input is taken.
+        assert_eq!((me.set_time)(c, 1e-3), OK);
+        assert_eq!((me.enter_event)(c), OK);
+        assert_eq!((me.new_discrete)(c, &mut info), OK);
+        assert!((info.next_event_time - 2e-3).abs() < 1e-15);
+        assert_ne!(fmi.get(c, controller::U[0]), u0);
+        let mut z = [0.0; 2];
+        assert_eq!((me.indicators)(c, z.as_mut_ptr(), 2), OK);
+        assert_eq!(z, [1.0, 1.0], "no state events in sampled mode");
+        (fmi.free)(c);
+    }
+}
+
+#[test]
+fn continuous_controller_switches_levels_at_state_events_and_guards_against_storms() {
+    let fmi = Fmi::load();
+    let me = Me::load(&fmi.lib);
+    let env = 503;
+    let c = fmi.instantiate_me("QuantizedAdaptiveController", env);
+    unsafe {
+        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((fmi.enter_init)(c), OK);
+        for (vr, x) in [(controller::SAMPLE_PERIOD, 0.0), (controller::L[0], 1.0), (controller::L[1], 1.0), (controller::HYSTERESIS, 0.0), (controller::MAX_EVENT_RATE, 3.0)] {
+            assert_eq!(fmi.set(c, vr, x), OK);
+        }
+        assert_eq!((fmi.exit_init)(c), OK);
+        let mut info = EventInfo::default();
+        assert_eq!((me.new_discrete)(c, &mut info), OK);
+        assert_eq!(info.next_event_time_defined, 0);
+        assert_eq!((me.enter_ct)(c), OK);
+        let q0 = fmi.get(c, controller::U[0]);
+        // Move the pitch input until u1 leaves its cell: the indicator changes sign, q holds.
+        let mut z = [0.0; 2];
+        assert_eq!((me.indicators)(c, z.as_mut_ptr(), 2), OK);
+        assert!(z[0] > 0.0);
+        let mut pitch = 0.0;
+        while z[0] > 0.0 {
+            pitch -= 1e-4;
+            assert_eq!(fmi.set(c, controller::PITCH, pitch), OK);
+            assert_eq!((me.indicators)(c, z.as_mut_ptr(), 2), OK);
+            assert_eq!(fmi.get(c, controller::U[0]), q0, "q changes only at events");
+        }
+        let mut switches = 0;
+        let mut status = OK;
+        // Each event switches to the neighbouring level; going back and forth is a storm.
+        for k in 0..10 {
+            assert_eq!((me.enter_event)(c), OK);
+            status = (me.new_discrete)(c, &mut info);
+            if status != OK {
+                break;
+            }
+            switches += 1;
+            let q = fmi.get(c, controller::U[0]);
+            assert!((q - q0).abs() == 1.0 || q == q0, "one level at a time: {q0} -> {q}");
+            assert_eq!((me.enter_ct)(c), OK);
+            pitch += if k % 2 == 0 { 2e-3 } else { -2e-3 };
+            assert_eq!(fmi.set(c, controller::PITCH, pitch), OK);
+            let _ = (me.indicators)(c, z.as_mut_ptr(), 2);
+        }
+        assert_eq!(status, DISCARD, "the storm guard ends it");
+        assert_eq!(info.terminate_simulation, 1);
+        assert!(switches >= 3);
+        (fmi.free)(c);
+    }
+    assert!(messages(env).iter().any(|m| m.0 == DISCARD && m.2.contains("quantizer switches")), "{:?}", messages(env));
+}
+
+#[test]
+fn model_exchange_state_round_trip_and_interface_mismatch() {
+    let fmi = Fmi::load();
+    let me = Me::load(&fmi.lib);
+    let c = fmi.instantiate_me("QuantizedAdaptiveController", 504);
+    let cs = fmi.instantiate_cs("QuantizedAdaptiveController", 504);
+    fmi.initialize(c, 0.0);
+    fmi.initialize(cs, 0.0);
+    let mut info = EventInfo::default();
+    let mut s: *mut c_void = std::ptr::null_mut();
+    unsafe {
+        assert_eq!((me.new_discrete)(c, &mut info), OK);
+        assert_eq!((me.enter_ct)(c), OK);
+        let x: Vec<f64> = (0..11).map(|i| 0.01 * (i + 1) as f64).collect();
+        assert_eq!((me.set_states)(c, x.as_ptr(), 11), OK);
+        assert_eq!((fmi.get_state)(c, &mut s), OK);
+        assert_eq!((me.set_states)(c, [0.5; 11].as_ptr(), 11), OK);
+        assert_eq!((fmi.set_state)(c, s), OK);
+        let mut back = [0.0; 11];
+        assert_eq!((me.get_states)(c, back.as_mut_ptr(), 11), OK);
+        assert_eq!(back.to_vec(), x);
+        // A Model Exchange state does not fit a Co-Simulation instance.
+        assert_eq!((fmi.set_state)(cs, s), ERROR);
+        // Wrong lengths are refused.
+        assert_eq!((me.set_states)(c, x.as_ptr(), 10), ERROR);
+        assert_eq!((me.derivatives)(c, back.as_mut_ptr(), 12), ERROR);
+        (fmi.free_state)(c, &mut s);
+        (fmi.free)(c);
+        (fmi.free)(cs);
+    }
+}
