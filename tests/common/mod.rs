@@ -241,9 +241,11 @@ impl<'a> Loop<'a> {
 
     /// Every Real of both instances, for bit-wise comparison.
     pub fn snapshot(&self) -> Vec<u64> {
+        use aero_fmu::models::{controller, helicopter};
+        use aero_fmu::variables::Type;
         let mut out = Vec::new();
-        for (c, n) in [(self.plant, 19u32), (self.ctrl, 64)] {
-            let vrs: Vec<u32> = (0..n).filter(|vr| !(c == self.plant && *vr == 17) && !(c == self.ctrl && *vr >= 64)).collect();
+        for (c, table) in [(self.plant, &helicopter::VARIABLES[..]), (self.ctrl, &controller::VARIABLES[..])] {
+            let vrs: Vec<u32> = table.iter().filter(|v| v.ty == Type::Real).map(|v| v.vr).collect();
             let mut v = vec![0.0; vrs.len()];
             assert_eq!(unsafe { (self.fmi.get_real)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }, OK);
             out.extend(v.iter().map(|x| x.to_bits()));
