@@ -1,5 +1,10 @@
 //! The `extern "C"` skin: every FMI 2.0 function, with the standard's C types. Each function
 //! only converts its arguments, catches panics, and calls the safe core in `instance.rs`.
+//!
+//! Safety, for every `unsafe` function here: the caller follows the FMI 2.0 argument rules —
+//! a component from fmi2Instantiate (or NULL), arrays of the stated length (or NULL), strings
+//! NUL-terminated. NULL is always checked; lengths cannot be.
+#![allow(clippy::missing_safety_doc)]
 
 use crate::fmu_state::Snapshot;
 use crate::instance::{Instance, Interface, allowed};
@@ -160,11 +165,11 @@ pub unsafe extern "C" fn fmi2Instantiate(
 pub unsafe extern "C" fn fmi2FreeInstance(c: Component) {
     let _ = catch_unwind(|| {
         // SAFETY: see Instance::from_ptr; after retire the pointer is refused if used again.
-        if let Some(inst) = unsafe { Instance::from_ptr(c) } {
-            if inst.check("fmi2FreeInstance", allowed::ANY).is_ok() {
-                inst.retire();
-                drop(unsafe { Box::from_raw(c as *mut Instance) });
-            }
+        if let Some(inst) = unsafe { Instance::from_ptr(c) }
+            && inst.check("fmi2FreeInstance", allowed::ANY).is_ok()
+        {
+            inst.retire();
+            drop(unsafe { Box::from_raw(c as *mut Instance) });
         }
     });
 }
@@ -487,7 +492,7 @@ pub extern "C" fn fmi2GetStatus(c: Component, kind: c_int, _value: *mut c_int) -
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mut Real) -> c_int {
+pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mut Real) -> c_int {
     const F: &str = "fmi2GetRealStatus";
     with(c, F, |inst| {
         if value.is_null() {
@@ -509,7 +514,7 @@ pub extern "C" fn fmi2GetIntegerStatus(c: Component, kind: c_int, _value: *mut I
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, value: *mut Boolean) -> c_int {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, value: *mut Boolean) -> c_int {
     const F: &str = "fmi2GetBooleanStatus";
     with(c, F, |inst| {
         if value.is_null() {
@@ -556,7 +561,7 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Component, info: *mut EventInf
         // SAFETY: a non-NULL pointer is the importer's fmi2EventInfo.
         let Some(info) = (unsafe { info.as_mut() }) else { return null_argument(inst, F, "fmi2EventInfo") };
         let (update, status) = match inst.new_discrete_states() {
-            Ok((u, _)) => (Some(u), Status::Ok),
+            Ok(u) => (Some(u), Status::Ok),
             Err(s) => (None, s),
         };
         *info = EventInfo {

@@ -277,10 +277,10 @@ impl Instance {
         if !start.is_finite() {
             return Err(self.fail(F, Status::Error, &format!("startTime = {start} is not finite")));
         }
-        if let Some(stop) = stop {
-            if !(stop >= start) {
-                return Err(self.fail(F, Status::Error, &format!("stopTime = {stop} is before startTime = {start}")));
-            }
+        if let Some(stop) = stop
+            && !(stop >= start)
+        {
+            return Err(self.fail(F, Status::Error, &format!("stopTime = {stop} is before startTime = {start}")));
         }
         self.time = start;
         self.stop_time = stop;
@@ -324,10 +324,10 @@ impl Instance {
             return Err(self.fail(F, Status::Error, &format!(
                 "currentCommunicationPoint = {t} does not match the instance's time {}", self.time)));
         }
-        if let Some(stop) = self.stop_time {
-            if t + h > stop + slack {
-                return Err(self.fail(F, Status::Error, &format!("step to {} goes past the stop time {stop}", t + h)));
-            }
+        if let Some(stop) = self.stop_time
+            && t + h > stop + slack
+        {
+            return Err(self.fail(F, Status::Error, &format!("step to {} goes past the stop time {stop}", t + h)));
         }
         self.refresh();
         match self.model.do_step(t, h) {
@@ -483,14 +483,14 @@ impl Instance {
 
     /// fmi2NewDiscreteStates: the model's event update at the current time. An event storm or
     /// another failure gives fmi2Discard with `terminate` set.
-    pub fn new_discrete_states(&mut self) -> Result<(EventUpdate, bool), Status> {
+    pub fn new_discrete_states(&mut self) -> Result<EventUpdate, Status> {
         const F: &str = "fmi2NewDiscreteStates";
         self.check_for(F, Interface::ModelExchange, allowed::EVENT)?;
         self.refresh();
         match self.model.event_update(self.time) {
             Ok(update) => {
                 self.outputs_dirty = true;
-                Ok((update, false))
+                Ok(update)
             }
             Err(failure) => {
                 self.fail(F, Status::Discard, &format!("{}; the simulation must be terminated", failure.0));

@@ -6,6 +6,9 @@
 //! integrator; `variables` and `model_description` the one table per model that drives both
 //! the code and modelDescription.xml.
 
+// Comparisons are written `!(a >= b)` on purpose where a NaN must fail the check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod ffi;
 pub mod fmu_state;
 pub mod instance;

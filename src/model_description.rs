@@ -339,8 +339,7 @@ fn structure(info: &ModelInfo) -> ModelStructure {
         .iter()
         .filter(|v| {
             let computed = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
-            (v.causality == Causality::Output && computed)
-                || (info.states.contains(&v.vr) && computed)
+            (computed && (v.causality == Causality::Output || info.states.contains(&v.vr)))
                 || v.causality == Causality::CalculatedParameter
                 || v.derivative_of.is_some()
         })

@@ -50,12 +50,12 @@ fn tables_are_dense_ordered_and_well_formed() {
                 assert!(v.unit.is_none() && v.variability != Variability::Continuous, "{}", v.name);
             }
             // Outputs and state derivatives depend on inputs and continuous states only.
-            if let (Causality::Output, Dependencies::On(deps)) | (_, Dependencies::On(deps)) = (v.causality, v.dependencies) {
-                if v.causality == Causality::Output || v.derivative_of.is_some() {
-                    for d in deps {
-                        let known = &info.variables[*d as usize];
-                        assert!(known.causality == Causality::Input || info.states.contains(d), "{} depends on {}", v.name, known.name);
-                    }
+            if let Dependencies::On(deps) = v.dependencies
+                && (v.causality == Causality::Output || v.derivative_of.is_some())
+            {
+                for d in deps {
+                    let known = &info.variables[*d as usize];
+                    assert!(known.causality == Causality::Input || info.states.contains(d), "{} depends on {}", v.name, known.name);
                 }
             }
             if let Some(state) = v.derivative_of {

@@ -74,7 +74,7 @@ fn rss_kib() -> usize {
 fn ten_thousand_instantiate_free_cycles_leave_the_resident_set_flat() {
     let fmi = Fmi::load();
     let cycle = |k: usize| {
-        let id = if k % 2 == 0 { "Helicopter2DOF" } else { "QuantizedAdaptiveController" };
+        let id = if k.is_multiple_of(2) { "Helicopter2DOF" } else { "QuantizedAdaptiveController" };
         let c = fmi.instantiate_cs(id, 0);
         assert!(!c.is_null());
         fmi.initialize(c, 0.0);

@@ -667,8 +667,8 @@ mod tests {
 
     #[test]
     fn default_box_is_sign_aware() {
-        for i in 0..9 {
-            let (lo, x, hi) = (lower(HAT0_DEFAULT[i]), HAT0_DEFAULT[i], upper(HAT0_DEFAULT[i]));
+        for x in HAT0_DEFAULT {
+            let (lo, hi) = (lower(x), upper(x));
             assert!(lo < x && x < hi && lo * hi > 0.0);
         }
     }
