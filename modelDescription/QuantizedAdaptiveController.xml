@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QuantizedAdaptiveController" guid="{4cdf5c35-9405-bcd8-64fe-69cdd67ae861}" description="Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
+<fmiModelDescription fmiVersion="2.0" modelName="QuantizedAdaptiveController" guid="{1908395c-88b0-56d0-229d-7e9c22b49769}" description="Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
   <ModelExchange modelIdentifier="QuantizedAdaptiveController" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="QuantizedAdaptiveController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
@@ -79,10 +79,10 @@
     <ScalarVariable name="yaw_ref_ext_d2" valueReference="9" description="Its second derivative" causality="input" variability="continuous">
       <Real unit="rad/s2" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="u1" valueReference="10" description="Quantized main motor voltage q(u1), eq. (8)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="u1" valueReference="10" description="Quantized main motor voltage q(u1), eq. (8)" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <ScalarVariable name="u2" valueReference="11" description="Quantized tail motor voltage q(u2), eq. (8)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="u2" valueReference="11" description="Quantized tail motor voltage q(u2), eq. (8)" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
     <ScalarVariable name="u1_unquantized" valueReference="12" description="Control law u1 before quantization, eq. (19)" causality="output" variability="continuous" initial="calculated">
@@ -337,7 +337,7 @@
     <ScalarVariable name="quantizer_hysteresis" valueReference="95" description="Model Exchange, continuous mode only (beyond the paper): q(u) changes only once u is this far past a cell boundary, which bounds the switching rate when the loop slides along a boundary" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" start="0.01"/>
     </ScalarVariable>
-    <ScalarVariable name="max_event_rate" valueReference="96" description="Model Exchange, continuous mode: more quantizer switches than this within one second of simulated time end the simulation with fmi2Discard (event storm guard)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="max_event_rate" valueReference="96" description="Model Exchange, continuous mode: quantizer switches faster than this on average over a block of 100 switches end the simulation with fmi2Discard (event storm guard)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1/s" start="100000.0"/>
     </ScalarVariable>
     <ScalarVariable name="der(theta1_hat_1)" valueReference="97" description="Proj{Gamma1 phi1 z3}, eq. (24)" causality="local" variability="continuous">
@@ -376,36 +376,36 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="11" dependencies="1 2 3 4 5 6 7 8 9 10"/>
-      <Unknown index="12" dependencies="1 2 3 4 5 6 7 8 9 10"/>
-      <Unknown index="13" dependencies="1 2 3 4 5 6 7 8 9 10"/>
-      <Unknown index="14" dependencies="1 2 3 4 5 6 7 8 9 10"/>
-      <Unknown index="15" dependencies="1 2 3 4 5 6 7 8 9 10"/>
-      <Unknown index="16" dependencies="1 2 3 4 5 6 7 8 9 10"/>
+      <Unknown index="11" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="12" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="13" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="14" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="15" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
+      <Unknown index="16" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>
       <Unknown index="17" dependencies="1 5"/>
       <Unknown index="18" dependencies="2 8"/>
       <Unknown index="19" dependencies="1 3 5 6"/>
       <Unknown index="20" dependencies="2 4 8 9"/>
       <Unknown index="21" dependencies="1 2 3 4 5 6 8 9"/>
       <Unknown index="22" dependencies=""/>
-      <Unknown index="23" dependencies=""/>
-      <Unknown index="24" dependencies=""/>
-      <Unknown index="25" dependencies=""/>
-      <Unknown index="26" dependencies=""/>
-      <Unknown index="27" dependencies=""/>
-      <Unknown index="28" dependencies=""/>
-      <Unknown index="29" dependencies=""/>
-      <Unknown index="30" dependencies=""/>
-      <Unknown index="31" dependencies=""/>
-      <Unknown index="32" dependencies=""/>
+      <Unknown index="23" dependencies="23"/>
+      <Unknown index="24" dependencies="24"/>
+      <Unknown index="25" dependencies="25"/>
+      <Unknown index="26" dependencies="26"/>
+      <Unknown index="27" dependencies="27"/>
+      <Unknown index="28" dependencies="28"/>
+      <Unknown index="29" dependencies="29"/>
+      <Unknown index="30" dependencies="30"/>
+      <Unknown index="31" dependencies="31"/>
+      <Unknown index="32" dependencies="28 29 30 31"/>
       <Unknown index="33" dependencies="5"/>
       <Unknown index="34" dependencies="6"/>
       <Unknown index="35" dependencies="7"/>
       <Unknown index="36" dependencies="8"/>
       <Unknown index="37" dependencies="9"/>
       <Unknown index="38" dependencies="10"/>
-      <Unknown index="39" dependencies=""/>
-      <Unknown index="40" dependencies=""/>
+      <Unknown index="39" dependencies="39"/>
+      <Unknown index="40" dependencies="40"/>
     </Outputs>
     <Derivatives>
       <Unknown index="98" dependencies="1 2 3 4 5 6 7 8 9 10 23 24 25 26 27 28 29 30 31"/>

@@ -181,7 +181,7 @@ fn continuous_controller_switches_levels_at_state_events_and_guards_against_stor
     unsafe {
         assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
         assert_eq!((fmi.enter_init)(c), OK);
-        for (vr, x) in [(controller::SAMPLE_PERIOD, 0.0), (controller::L[0], 1.0), (controller::L[1], 1.0), (controller::HYSTERESIS, 0.0), (controller::MAX_EVENT_RATE, 3.0)] {
+        for (vr, x) in [(controller::SAMPLE_PERIOD, 0.0), (controller::L[0], 1.0), (controller::L[1], 1.0), (controller::HYSTERESIS, 0.0), (controller::MAX_EVENT_RATE, 1e3)] {
             assert_eq!(fmi.set(c, vr, x), OK);
         }
         assert_eq!((fmi.exit_init)(c), OK);
@@ -203,8 +203,9 @@ fn continuous_controller_switches_levels_at_state_events_and_guards_against_stor
         }
         let mut switches = 0;
         let mut status = OK;
-        // Each event switches to the neighbouring level; going back and forth is a storm.
-        for k in 0..10 {
+        // Each event switches to the neighbouring level; going back and forth without time
+        // passing is a storm, stopped at the end of the first block of 100 switches.
+        for k in 0..300 {
             assert_eq!((me.enter_event)(c), OK);
             status = (me.new_discrete)(c, &mut info);
             if status != OK {
@@ -220,7 +221,7 @@ fn continuous_controller_switches_levels_at_state_events_and_guards_against_stor
         }
         assert_eq!(status, DISCARD, "the storm guard ends it");
         assert_eq!(info.terminate_simulation, 1);
-        assert!(switches >= 3);
+        assert_eq!(switches, 99);
         (fmi.free)(c);
     }
     assert!(messages(env).iter().any(|m| m.0 == DISCARD && m.2.contains("quantizer switches")), "{:?}", messages(env));

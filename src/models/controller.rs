@@ -66,17 +66,18 @@ const fn upper(x: f64) -> f64 {
 }
 
 const MEASURED: [u32; 4] = [PITCH, YAW, PITCH_RATE, YAW_RATE];
-const ALL_INPUTS: &[u32] = &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
 const Z_NORM_INPUTS: &[u32] = &[0, 1, 2, 3, 4, 5, 7, 8];
 const NONE: &[u32] = &[];
-/// Derivatives of the estimates depend on every input and on the estimates (continuous mode).
-const EST_RATE_DEPS: &[u32] = &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 22, 23, 24, 25, 26, 27, 28, 29, 30];
+/// What u, q(u) and the estimates' rates depend on (in Model Exchange: every input and the
+/// estimate states).
+const INPUTS_AND_ESTIMATES: &[u32] = &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 22, 23, 24, 25, 26, 27, 28, 29, 30];
 const DEG40: f64 = 40.0 * PI / 180.0;
 
 macro_rules! estimate_vars {
     ($i:expr, $hat:literal, $hat0:literal, $min:literal, $max:literal, $gamma:literal, $sym:literal) => {
         [
-            Variable::output(HAT[$i], $hat, concat!("Estimate ", $sym, " (eqs. 24-27, projected)")).depends_on(NONE),
+            // A continuous state in Model Exchange, so it depends on itself.
+            Variable::output(HAT[$i], $hat, concat!("Estimate ", $sym, " (eqs. 24-27, projected)")).depends_on(&[HAT[$i]]),
             Variable::parameter(HAT0[$i], $hat0, HAT0_DEFAULT[$i], concat!("Initial estimate ", $sym, "(0)")),
             Variable::parameter(HAT_MIN[$i], $min, lower(HAT0_DEFAULT[$i]), concat!("Lower projection bound of ", $sym)),
             Variable::parameter(HAT_MAX[$i], $max, upper(HAT0_DEFAULT[$i]), concat!("Upper projection bound of ", $sym)),
@@ -113,12 +114,13 @@ pub static VARIABLES: [Variable; 108] = [
     Variable::input(REF_EXT[3], "yaw_ref_ext", 0.0, "External yaw reference x_r2 (used if external_reference)").unit("rad").display("deg"),
     Variable::input(REF_EXT[4], "yaw_ref_ext_d1", 0.0, "Its first derivative").unit("rad/s"),
     Variable::input(REF_EXT[5], "yaw_ref_ext_d2", 0.0, "Its second derivative").unit("rad/s2"),
-    Variable::output(U[0], "u1", "Quantized main motor voltage q(u1), eq. (8)").unit("V").discrete().depends_on(ALL_INPUTS),
-    Variable::output(U[1], "u2", "Quantized tail motor voltage q(u2), eq. (8)").unit("V").discrete().depends_on(ALL_INPUTS),
-    Variable::output(U_UNQUANTIZED[0], "u1_unquantized", "Control law u1 before quantization, eq. (19)").unit("V").depends_on(ALL_INPUTS),
-    Variable::output(U_UNQUANTIZED[1], "u2_unquantized", "Control law u2 before quantization, eq. (19)").unit("V").depends_on(ALL_INPUTS),
-    Variable::output(D[0], "d1", "Quantization error d1 = q(u1) - u1, eq. (39)").unit("V").depends_on(ALL_INPUTS),
-    Variable::output(D[1], "d2", "Quantization error d2 = q(u2) - u2, eq. (39)").unit("V").depends_on(ALL_INPUTS),
+    // q(u) changes only at events when l > 0; with l = 0 it is u itself, hence not "discrete".
+    Variable::output(U[0], "u1", "Quantized main motor voltage q(u1), eq. (8)").unit("V").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::output(U[1], "u2", "Quantized tail motor voltage q(u2), eq. (8)").unit("V").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::output(U_UNQUANTIZED[0], "u1_unquantized", "Control law u1 before quantization, eq. (19)").unit("V").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::output(U_UNQUANTIZED[1], "u2_unquantized", "Control law u2 before quantization, eq. (19)").unit("V").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::output(D[0], "d1", "Quantization error d1 = q(u1) - u1, eq. (39)").unit("V").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::output(D[1], "d2", "Quantization error d2 = q(u2) - u2, eq. (39)").unit("V").depends_on(INPUTS_AND_ESTIMATES),
     Variable::output(Z[0], "z1", "Pitch tracking error z1 = x1 - x_r1, eq. (9)").unit("rad").display("deg").depends_on(&[0, 4]),
     Variable::output(Z[1], "z2", "Yaw tracking error z2 = x2 - x_r2, eq. (10)").unit("rad").display("deg").depends_on(&[1, 7]),
     Variable::output(Z[2], "z3", "z3 = x3 - alpha1 - dx_r1, eq. (11)").unit("rad/s").depends_on(&[0, 2, 4, 5]),
@@ -126,15 +128,15 @@ pub static VARIABLES: [Variable; 108] = [
     Variable::output(Z_NORM, "z_norm", "Norm of the error vector ||z|| = ||(z1, z2, z3, z4)||").depends_on(Z_NORM_INPUTS),
     Variable::output(MU, "mu", "Ultimate bound mu of Theorem 2, eq. (45), with |beta_i| delta read as ||(beta_i1 delta_1, beta_i2 delta_2)|| and beta = beta_hat(0)").discrete().depends_on(NONE),
     est(0, 0), est(1, 0), est(2, 0), est(3, 0), est(4, 0), est(5, 0), est(6, 0), est(7, 0), est(8, 0),
-    Variable::output(DET_B_HAT, "det_B_hat", "Determinant of B_hat = [beta1_hat; beta2_hat], eq. (20)").depends_on(NONE),
+    Variable::output(DET_B_HAT, "det_B_hat", "Determinant of B_hat = [beta1_hat; beta2_hat], eq. (20)").depends_on(&[HAT[5], HAT[6], HAT[7], HAT[8]]),
     Variable::output(REF[0], "pitch_ref", "Pitch reference x_r1").unit("rad").display("deg").depends_on(&[4]),
     Variable::output(REF[1], "pitch_ref_d1", "First derivative of the pitch reference").unit("rad/s").depends_on(&[5]),
     Variable::output(REF[2], "pitch_ref_d2", "Second derivative of the pitch reference").unit("rad/s2").depends_on(&[6]),
     Variable::output(REF[3], "yaw_ref", "Yaw reference x_r2").unit("rad").display("deg").depends_on(&[7]),
     Variable::output(REF[4], "yaw_ref_d1", "First derivative of the yaw reference").unit("rad/s").depends_on(&[8]),
     Variable::output(REF[5], "yaw_ref_d2", "Second derivative of the yaw reference").unit("rad/s2").depends_on(&[9]),
-    Variable::output(Z_TRACK, "z_track", "Total tracking error, integral of z1^2 + z2^2, eq. (46)").unit("rad2.s").depends_on(NONE),
-    Variable::output(U_TOTAL, "u_total", "Total voltage use, integral of q(u1)^2 + q(u2)^2 (applied voltages), eq. (47)").unit("V2.s").depends_on(NONE),
+    Variable::output(Z_TRACK, "z_track", "Total tracking error, integral of z1^2 + z2^2, eq. (46)").unit("rad2.s").depends_on(&[Z_TRACK]),
+    Variable::output(U_TOTAL, "u_total", "Total voltage use, integral of q(u1)^2 + q(u2)^2 (applied voltages), eq. (47)").unit("V2.s").depends_on(&[U_TOTAL]),
     Variable::parameter(C[0], "c1", 6.0, "Design gain c1 of the virtual control alpha1, eq. (13)").unit("1/s"),
     Variable::parameter(C[1], "c2", 6.0, "Design gain c2 of the virtual control alpha2, eq. (14)").unit("1/s"),
     Variable::parameter(C[2], "c3", 3.0, "Design gain c3, eq. (21)").unit("1/s"),
@@ -162,18 +164,18 @@ pub static VARIABLES: [Variable; 108] = [
     Variable::parameter(HYSTERESIS, "quantizer_hysteresis", 0.01,
         "Model Exchange, continuous mode only (beyond the paper): q(u) changes only once u is this far past a cell boundary, which bounds the switching rate when the loop slides along a boundary").unit("V"),
     Variable::parameter(MAX_EVENT_RATE, "max_event_rate", 1e5,
-        "Model Exchange, continuous mode: more quantizer switches than this within one second of simulated time end the simulation with fmi2Discard (event storm guard)").unit("1/s"),
-    Variable::derivative(DER[0], "der(theta1_hat_1)", HAT[0], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(EST_RATE_DEPS),
-    Variable::derivative(DER[1], "der(theta1_hat_2)", HAT[1], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(EST_RATE_DEPS),
-    Variable::derivative(DER[2], "der(theta1_hat_3)", HAT[2], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(EST_RATE_DEPS),
-    Variable::derivative(DER[3], "der(theta2_hat_1)", HAT[3], "Proj{Gamma2 phi2 z4}, eq. (25)").depends_on(EST_RATE_DEPS),
-    Variable::derivative(DER[4], "der(theta2_hat_2)", HAT[4], "Proj{Gamma2 phi2 z4}, eq. (25)").depends_on(EST_RATE_DEPS),
-    Variable::derivative(DER[5], "der(beta1_hat_1)", HAT[5], "Proj{Gamma3 u z3}, eq. (26)").depends_on(EST_RATE_DEPS),
-    Variable::derivative(DER[6], "der(beta1_hat_2)", HAT[6], "Proj{Gamma3 u z3}, eq. (26)").depends_on(EST_RATE_DEPS),
-    Variable::derivative(DER[7], "der(beta2_hat_1)", HAT[7], "Proj{Gamma4 u z4}, eq. (27)").depends_on(EST_RATE_DEPS),
-    Variable::derivative(DER[8], "der(beta2_hat_2)", HAT[8], "Proj{Gamma4 u z4}, eq. (27)").depends_on(EST_RATE_DEPS),
+        "Model Exchange, continuous mode: quantizer switches faster than this on average over a block of 100 switches end the simulation with fmi2Discard (event storm guard)").unit("1/s"),
+    Variable::derivative(DER[0], "der(theta1_hat_1)", HAT[0], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::derivative(DER[1], "der(theta1_hat_2)", HAT[1], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::derivative(DER[2], "der(theta1_hat_3)", HAT[2], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::derivative(DER[3], "der(theta2_hat_1)", HAT[3], "Proj{Gamma2 phi2 z4}, eq. (25)").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::derivative(DER[4], "der(theta2_hat_2)", HAT[4], "Proj{Gamma2 phi2 z4}, eq. (25)").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::derivative(DER[5], "der(beta1_hat_1)", HAT[5], "Proj{Gamma3 u z3}, eq. (26)").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::derivative(DER[6], "der(beta1_hat_2)", HAT[6], "Proj{Gamma3 u z3}, eq. (26)").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::derivative(DER[7], "der(beta2_hat_1)", HAT[7], "Proj{Gamma4 u z4}, eq. (27)").depends_on(INPUTS_AND_ESTIMATES),
+    Variable::derivative(DER[8], "der(beta2_hat_2)", HAT[8], "Proj{Gamma4 u z4}, eq. (27)").depends_on(INPUTS_AND_ESTIMATES),
     Variable::derivative(DER[9], "der(z_track)", Z_TRACK, "z1^2 + z2^2, eq. (46)").unit("rad2").depends_on(&[0, 1, 4, 7]),
-    Variable::derivative(DER[10], "der(u_total)", U_TOTAL, "q(u1)^2 + q(u2)^2, eq. (47)").unit("V2").depends_on(EST_RATE_DEPS),
+    Variable::derivative(DER[10], "der(u_total)", U_TOTAL, "q(u1)^2 + q(u2)^2, eq. (47)").unit("V2").depends_on(INPUTS_AND_ESTIMATES),
 ];
 
 pub static INFO: ModelInfo = ModelInfo {
@@ -241,12 +243,16 @@ pub struct Controller {
     /// Model Exchange, sampled mode: start time and index of the last sample.
     t0: f64,
     sample_index: f64,
-    /// Model Exchange, continuous mode: the current one-second window and its switch count.
+    /// Model Exchange, continuous mode: when the current block of switches began, and how many
+    /// it holds so far (the storm guard measures the rate over blocks of `STORM_BLOCK`).
     window: f64,
     switches: f64,
 }
 
 const HIDDEN: usize = 15;
+/// Switches per block of the storm guard: enough to average out a burst at a real crossing,
+/// few enough that a storm is stopped after at most twice as many events.
+const STORM_BLOCK: f64 = 100.0;
 
 impl Default for Controller {
     fn default() -> Self {
@@ -354,11 +360,13 @@ impl Controller {
         let det = Self::det(&hat);
         let u1 = (hat[8] * ub1 - hat[6] * ub2) / det;
         let u2 = (-hat[7] * ub1 + hat[5] * ub2) / det;
-        let (q1, q2) = if requantize {
-            (quantize(u1, self.r(L[0]), self.r(U0[0])), quantize(u2, self.r(L[1]), self.r(U0[1]))) // (8)
-        } else {
-            (self.r(U[0]), self.r(U[1]))
+        // q(u) of eq. (8); between events of the continuous mode a quantized input keeps its
+        // level, while an unquantized one (l = 0) is u itself.
+        let q = |k: usize, u: f64| {
+            let (l, u0) = (self.r(L[k]), self.r(U0[k]));
+            if requantize || l == 0.0 { quantize(u, l, u0) } else { self.r(U[k]) }
         };
+        let (q1, q2) = (q(0, u1), q(1, u2));
         for (vr, value) in [
             (Z[0], z1), (Z[1], z2), (Z[2], z3), (Z[3], z4),
             (Z_NORM, (z1 * z1 + z2 * z2 + z3 * z3 + z4 * z4).sqrt()),
@@ -490,7 +498,7 @@ impl Model for Controller {
         self.initialized = true;
         self.t0 = t;
         self.sample_index = 0.0;
-        self.window = t.floor();
+        self.window = t;
         self.switches = 0.0;
         self.sample(t, true);
         self.rates();
@@ -565,15 +573,16 @@ impl Model for Controller {
                     }
                 }
                 if switched {
-                    if t.floor() != self.window {
-                        self.window = t.floor();
-                        self.switches = 0.0;
-                    }
                     self.switches += 1.0;
-                    if self.switches > self.r(MAX_EVENT_RATE) {
-                        return Err(StepFailure(format!(
-                            "more than {} quantizer switches within one second of simulated time (at t = {t}): the loop slides along a quantization boundary; use the sampled mode (sample_period > 0) or a larger quantizer_hysteresis",
-                            self.r(MAX_EVENT_RATE))));
+                    if self.switches >= STORM_BLOCK {
+                        let rate = self.switches / (t - self.window);
+                        if !(rate <= self.r(MAX_EVENT_RATE)) {
+                            return Err(StepFailure(format!(
+                                "{STORM_BLOCK} quantizer switches within {:e} s of simulated time (at t = {t}), faster than max_event_rate = {}: the loop slides along a quantization boundary; use the sampled mode (sample_period > 0) or a larger quantizer_hysteresis",
+                                t - self.window, self.r(MAX_EVENT_RATE))));
+                        }
+                        self.window = t;
+                        self.switches = 0.0;
                     }
                     self.rates();
                 }
