@@ -43,3 +43,11 @@ def plant_fmu() -> str:
 @pytest.fixture(scope="session")
 def ctrl_fmu() -> str:
     return _fmu(cosim.CONTROLLER_FILE)
+
+
+def pytest_terminal_summary(terminalreporter):
+    import run_report
+    if run_report.LINES:
+        terminalreporter.section("measurements")
+        for line in run_report.LINES:
+            terminalreporter.write_line(line)

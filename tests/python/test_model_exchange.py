@@ -18,6 +18,7 @@ from fmpy.fmi1 import FMICallException
 
 import reference_continuous
 import reference_loop
+import run_report
 from experiment import cosim, me_master
 from test_plant import exact, signal
 
@@ -29,7 +30,12 @@ PAPER_STOP = 50.0
 
 
 def report(label: str, stats: me_master.MEStats, extra: str = ""):
-    print(f"\n[ME] {label}: {stats.summary()}" + (f"; {extra}" if extra else ""))
+    say(f"{label}: {stats.summary()}" + (f"; {extra}" if extra else ""))
+
+
+def say(line: str):
+    print(f"\n[ME] {line}")
+    run_report.LINES.append(f"[ME] {line}")
 
 
 # --- the plant alone ---------------------------------------------------------------------
@@ -75,7 +81,7 @@ def test_plant_model_exchange_matches_cs_and_dop853(plant_fmu):
     x_cs = np.column_stack([cs[s] for s in cosim.STATES])[k]
     ref = exact(reference_loop.physical_defaults(), SCHEDULE, (0, 0, 0, 0), cs["time"])[k]
     err_cs, err_ref = np.abs(x_me - x_cs).max(axis=0), np.abs(x_me - ref).max(axis=0)
-    print(f"\n[ME] plant, fmpy CVode rtol 1e-10, {t.size} points: max |ME - CS| per state "
+    say(f"plant, fmpy CVode rtol 1e-10, {t.size} points: max |ME - CS| per state "
           f"{err_cs}, max |ME - DOP853| {err_ref}, max |CS - DOP853| "
           f"{np.abs(x_cs - ref).max():.2e}")
     assert (err_cs < TOL).all() and (err_ref < TOL).all()
@@ -114,7 +120,7 @@ def compare_with_cs(me, cs, label):
     assert np.abs(me["time"] - cs["time"]).max() < 1e-9
     err = {n: np.abs(me[n] - cs[n]).max() for n in cosim.STATES + ESTIMATES}
     rel = {n: abs(me[n][-1] / cs[n][-1] - 1) for n in ("z_track", "u_total")}
-    print(f"\n[ME] sampled vs CS, {label}: max |ME - CS| over states and estimates "
+    say(f"sampled vs CS, {label}: max |ME - CS| over states and estimates "
           f"{max(err.values()):.3e} ({max(err, key=err.get)}), final z_track rel "
           f"{rel['z_track']:.2e}, u_total rel {rel['u_total']:.2e}, "
           f"max |u1 ME - CS| {np.abs(me['u1'] - cs['u1']).max():.3e}")
