@@ -199,3 +199,30 @@ fn reset_returns_to_a_fresh_instance() {
     assert_eq!(fmi.get(c, controller::HAT[0]), 0.322);
     unsafe { (fmi.free)(c) };
 }
+
+#[test]
+fn debug_logging_honours_categories() {
+    let fmi = Fmi::load();
+    let env = 108;
+    let c = fmi.instantiate_cs("Helicopter2DOF", env);
+    unsafe {
+        // logEvents is off by default (loggingOn = false): initialization is silent.
+        fmi.initialize(c, 0.0);
+        assert!(messages(env).is_empty(), "{:?}", messages(env));
+        // Errors are on by default and can be switched off by name.
+        assert_eq!(fmi.set(c, 9999, 0.0), ERROR);
+        assert_eq!(messages(env).len(), 1);
+        let off = [c"logStatusError".as_ptr()];
+        assert_eq!((fmi.set_debug_logging)(c, 0, 1, off.as_ptr()), OK);
+        assert_eq!(fmi.set(c, 9999, 0.0), ERROR);
+        assert_eq!(messages(env).len(), 1, "logStatusError is off");
+        // loggingOn with no categories turns on the debug messages too.
+        assert_eq!((fmi.set_debug_logging)(c, 1, 0, std::ptr::null()), OK);
+        assert_eq!((fmi.terminate)(c), OK);
+        let msgs = messages(env);
+        assert!(msgs.iter().any(|m| m.1 == "logEvents" && m.2.contains("terminated")), "{msgs:?}");
+        (fmi.free)(c);
+    }
+    // The environment handed back is the importer's.
+    assert!(LOG.lock().unwrap().iter().filter(|m| m.0 == env).count() >= 3);
+}

@@ -94,6 +94,7 @@ fn ten_thousand_instantiate_free_cycles_leave_the_resident_set_flat() {
         cycle(k);
     }
     let grown = rss_kib().saturating_sub(warm);
+    eprintln!("resident set: {warm} KiB after warm-up, grew by {grown} KiB over 10 000 cycles");
     // A leak of one instance (about 1 KiB) per cycle would add ~10 MiB.
     assert!(grown < 512, "resident set grew by {grown} KiB over 10 000 cycles");
 }
