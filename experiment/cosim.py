@@ -114,6 +114,36 @@ def open_fmu(fmu: "str | os.PathLike | ExtractedFMU") -> ExtractedFMU:
     return _EXTRACTED[key]
 
 
+def set_by_type(instance, variable, value):
+    """Set one variable through fmpy's typed setter (FMU2Slave or FMU2Model; not the hot path)."""
+    vr = [variable.valueReference]
+    if variable.type == "Real":
+        instance.setReal(vr, [float(value)])
+    elif variable.type == "Boolean":
+        instance.setBoolean(vr, [bool(value)])
+    elif variable.type in ("Integer", "Enumeration"):
+        instance.setInteger(vr, [int(value)])
+    else:
+        instance.setString(vr, [str(value)])
+
+
+def release(instance, initialized: bool, instantiated: bool):
+    """terminate (if initialized), freeInstance (if instantiated), unload the library: each
+    step is attempted even if the one before failed, and a failing terminate does not mask the
+    error that led here (the FMU has logged it)."""
+    try:
+        if initialized:
+            instance.terminate()
+    except Exception:
+        pass
+    finally:
+        try:
+            if instantiated:
+                instance.freeInstance()
+        finally:
+            instance.freeLibrary()
+
+
 class Slave:
     """One instantiated and initialized CS FMU.
 
@@ -151,16 +181,7 @@ class Slave:
 
     # --- convenience (not for the hot path) -------------------------------------------------
     def set_value(self, name: str, value):
-        v = self.fmu.variable(name)
-        vr = [v.valueReference]
-        if v.type == "Real":
-            self._slave.setReal(vr, [float(value)])
-        elif v.type == "Boolean":
-            self._slave.setBoolean(vr, [bool(value)])
-        elif v.type in ("Integer", "Enumeration"):
-            self._slave.setInteger(vr, [int(value)])
-        else:
-            self._slave.setString(vr, [str(value)])
+        set_by_type(self._slave, self.fmu.variable(name), value)
 
     def get_values(self, names: Sequence[str]) -> dict:
         getters = {"Real": self._slave.getReal, "Boolean": self._slave.getBoolean,
@@ -197,18 +218,9 @@ class Slave:
                        f"{_STATUS.get(status, status)}")
 
     def close(self):
-        """terminate (if initialized), freeInstance (if instantiated), unload the library."""
-        try:
-            if self._initialized:
-                self._initialized = False
-                self._slave.terminate()
-        finally:
-            try:
-                if self._instantiated:
-                    self._instantiated = False
-                    self._slave.freeInstance()
-            finally:
-                self._slave.freeLibrary()
+        initialized, instantiated = self._initialized, self._instantiated
+        self._initialized = self._instantiated = False
+        release(self._slave, initialized, instantiated)
 
     def __enter__(self):
         return self

@@ -100,17 +100,9 @@ class _Unit:
         self._s.exitInitializationMode()
 
     def close(self):
-        try:
-            if self._initialized:
-                self._initialized = False
-                self._s.terminate()
-        finally:
-            try:
-                if self._instantiated:
-                    self._instantiated = False
-                    self._s.freeInstance()
-            finally:
-                self._s.freeLibrary()
+        initialized, instantiated = self._initialized, self._instantiated
+        self._initialized = self._instantiated = False
+        cosim.release(self._s, initialized, instantiated)
 
 
 def _real_parameters(unit: _Unit, params: Mapping):

@@ -177,16 +177,7 @@ class MEModel:
         return _VRs([self.fmu.variable(n).valueReference for n in names])
 
     def set_value(self, name: str, value):
-        v = self.fmu.variable(name)
-        vr = [v.valueReference]
-        if v.type == "Real":
-            self.model.setReal(vr, [float(value)])
-        elif v.type == "Boolean":
-            self.model.setBoolean(vr, [bool(value)])
-        elif v.type in ("Integer", "Enumeration"):
-            self.model.setInteger(vr, [int(value)])
-        else:
-            self.model.setString(vr, [str(value)])
+        cosim.set_by_type(self.model, self.fmu.variable(name), value)
 
     def exit_initialization(self):
         self.model.exitInitializationMode()
@@ -198,20 +189,9 @@ class MEModel:
                        + (f": {last}" if last else ""))
 
     def close(self):
-        """terminate (if initialized), freeInstance (if instantiated), unload the library."""
-        try:
-            if self._initialized:
-                self._initialized = False
-                self.model.fmi2Terminate(self.model.component)
-        except Exception:
-            pass
-        finally:
-            try:
-                if self._instantiated:
-                    self._instantiated = False
-                    self.model.fmi2FreeInstance(self.model.component)
-            finally:
-                self.model.freeLibrary()
+        initialized, instantiated = self._initialized, self._instantiated
+        self._initialized = self._instantiated = False
+        cosim.release(self.model, initialized, instantiated)
 
 
 @dataclass
