@@ -127,6 +127,20 @@ def set_by_type(instance, variable, value):
         instance.setString(vr, [str(value)])
 
 
+def recording_plan(plant, ctrl, outputs):
+    """Which recorded names are read from the plant (its outputs, or names only it has) and
+    which from the controller; a misspelt name fails here, before the run."""
+    outputs = list(outputs)
+    plant_outputs, plant_names = set(plant.names("output")), set(plant.names())
+    ctrl_names = set(ctrl.names())
+    from_plant = [o for o in outputs
+                  if o in plant_outputs or (o not in ctrl_names and o in plant_names)]
+    from_ctrl = [o for o in outputs if o not in from_plant]
+    for o in from_ctrl:
+        ctrl.variable(o)
+    return from_plant, from_ctrl
+
+
 def release(instance, initialized: bool, instantiated: bool):
     """terminate (if initialized), freeInstance (if instantiated), unload the library: each
     step is attempted even if the one before failed, and a failing terminate does not mask the
@@ -273,14 +287,7 @@ def run_closed_loop(plant_fmu, ctrl_fmu, stop_time: float = 50.0, step: float = 
     """
     plant_fmu, ctrl_fmu = open_fmu(plant_fmu), open_fmu(ctrl_fmu)
     n = _n_steps(stop_time, step)
-    outputs = list(outputs)
-    plant_outputs, plant_names = set(plant_fmu.names("output")), set(plant_fmu.names())
-    ctrl_names = set(ctrl_fmu.names())
-    from_plant = [o for o in outputs
-                  if o in plant_outputs or (o not in ctrl_names and o in plant_names)]
-    from_ctrl = [o for o in outputs if o not in from_plant]
-    for o in from_ctrl:
-        ctrl_fmu.variable(o)                      # fail early on a misspelt name
+    from_plant, from_ctrl = recording_plan(plant_fmu, ctrl_fmu, outputs)
     # controller reads: the voltages first (needed every step), then what is recorded
     ctrl_read = list(VOLTAGES) + [o for o in from_ctrl if o not in VOLTAGES]
 

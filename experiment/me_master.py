@@ -452,18 +452,6 @@ class ClosedLoopME:
                 m.close()
 
 
-def _recording_plan(plant: cosim.ExtractedFMU, ctrl: cosim.ExtractedFMU, outputs):
-    outputs = list(outputs)
-    plant_outputs, plant_names = set(plant.names("output")), set(plant.names())
-    ctrl_names = set(ctrl.names())
-    from_plant = [o for o in outputs
-                  if o in plant_outputs or (o not in ctrl_names and o in plant_names)]
-    from_ctrl = [o for o in outputs if o not in from_plant]
-    for o in from_ctrl:
-        ctrl.variable(o)
-    return from_plant, from_ctrl
-
-
 def run_closed_loop_me(plant_fmu, ctrl_fmu, stop_time: float = 50.0,
                        l: Sequence[float] = (0.0, 0.0), sample_period: float | None = 1e-3,
                        hysteresis: float | None = None, max_event_rate: float | None = None,
@@ -502,7 +490,7 @@ def run_closed_loop_me(plant_fmu, ctrl_fmu, stop_time: float = 50.0,
     """
     wall0 = _time.perf_counter()
     plant_x, ctrl_x = open_fmu(plant_fmu), open_fmu(ctrl_fmu)
-    from_plant, from_ctrl = _recording_plan(plant_x, ctrl_x, outputs)
+    from_plant, from_ctrl = cosim.recording_plan(plant_x, ctrl_x, outputs)
     ctrl_start = {"l1": float(l[0]), "l2": float(l[1])}
     if sample_period is not None:
         ctrl_start["sample_period"] = float(sample_period)
