@@ -205,48 +205,21 @@ pub extern "C" fn fmi2Reset(c: Component) -> c_int {
 // ---------------------------------------------------------------------------------------------
 // Getting and setting values
 
-/// Shared by the typed getters: validate the arrays, read as f64, convert each element.
+/// Shared by the typed getters: the arrays as slices, each value converted to the C type.
 unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, out: *mut T, conv: fn(f64) -> T) -> c_int {
     with(c, function, |inst| {
-        // Checked here too, so that a call with nvr = 0 obeys the state machine as well.
-        if let Err(s) = inst.check(function, allowed::GET) {
-            return code(s);
-        }
         let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
         let Some(out) = (unsafe { slice_mut(out, n) }) else { return null_argument(inst, function, "value") };
-        // Read in chunks into a stack buffer: no heap allocation on this path.
-        let mut buf = [0.0f64; 64];
-        for (vrs, out) in vrs.chunks(buf.len()).zip(out.chunks_mut(buf.len())) {
-            if let Err(s) = inst.get(function, ty, vrs, &mut buf[..vrs.len()]) {
-                return code(s);
-            }
-            for (o, &x) in out.iter_mut().zip(&buf) {
-                *o = conv(x);
-            }
-        }
-        code(Status::Ok)
+        outcome(inst.get(function, ty, vrs, |i, x| out[i] = conv(x)))
     })
 }
 
-/// Shared by the typed setters. Calls with more than 64 values are checked and written in
-/// chunks of 64; a refused chunk leaves the earlier chunks written.
+/// Shared by the typed setters.
 unsafe fn set_values<T: Copy>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, values: *const T, conv: fn(T) -> f64) -> c_int {
     with(c, function, |inst| {
-        if let Err(s) = inst.check(function, allowed::SET) {
-            return code(s);
-        }
         let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
         let Some(values) = (unsafe { slice(values, n) }) else { return null_argument(inst, function, "value") };
-        let mut buf = [0.0f64; 64];
-        for (vrs, values) in vrs.chunks(buf.len()).zip(values.chunks(buf.len())) {
-            for (b, &v) in buf.iter_mut().zip(values) {
-                *b = conv(v);
-            }
-            if let Err(s) = inst.set(function, ty, vrs, &buf[..vrs.len()]) {
-                return code(s);
-            }
-        }
-        code(Status::Ok)
+        outcome(inst.set(function, ty, vrs, |i| conv(values[i])))
     })
 }
 
@@ -355,10 +328,7 @@ fn snapshot<'a>(inst: &Instance, function: &str, state: FmuState) -> Result<&'a 
 pub extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> c_int {
     const F: &str = "fmi2SetFMUstate";
     with(c, F, |inst| match snapshot(inst, F, state) {
-        Ok(snap) => {
-            let snap = snap.clone();
-            outcome(inst.restore_state(F, &snap))
-        }
+        Ok(snap) => outcome(inst.restore_state(F, snap)),
         Err(s) => s,
     })
 }

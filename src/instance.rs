@@ -49,19 +49,6 @@ impl State {
             _ => true,
         }
     }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            State::Instantiated => "Instantiated",
-            State::InitializationMode => "InitializationMode",
-            State::StepComplete => "StepComplete",
-            State::StepFailed => "StepFailed",
-            State::Terminated => "Terminated",
-            State::Error => "Error",
-            State::EventMode => "EventMode",
-            State::ContinuousTimeMode => "ContinuousTimeMode",
-        }
-    }
 }
 
 /// Sets of states in which a function may be called.
@@ -76,7 +63,7 @@ pub mod allowed {
         }
         bits
     }
-    pub const ANY: u32 = m(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, EventMode, ContinuousTimeMode]);
+    pub const ANY: u32 = m(&super::State::ALL);
     pub const SETUP: u32 = m(&[Instantiated]);
     pub const EXIT_INIT: u32 = m(&[InitializationMode]);
     pub const TERMINATE: u32 = m(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]);
@@ -161,18 +148,6 @@ impl Instance {
         self.logger.log(Status::Ok, "instance freed");
     }
 
-    pub fn state(&self) -> State {
-        self.state
-    }
-
-    pub fn time(&self) -> f64 {
-        self.time
-    }
-
-    pub fn values(&self) -> &[f64] {
-        self.model.values()
-    }
-
     /// Log `message` with `status` for `function` and return the status.
     pub fn fail(&self, function: &str, status: Status, message: &str) -> Status {
         self.logger.log(status, &format!("{function}: {message}"));
@@ -191,7 +166,7 @@ impl Instance {
     /// The state-machine check that opens every function.
     pub fn check(&self, function: &str, mask: u32) -> Result<(), Status> {
         if self.state as u32 & mask == 0 {
-            return Err(self.fail(function, Status::Error, &format!("not allowed in state {}", self.state.name())));
+            return Err(self.fail(function, Status::Error, &format!("not allowed in state {:?}", self.state)));
         }
         Ok(())
     }
@@ -222,16 +197,15 @@ impl Instance {
         }
     }
 
-    pub fn get(&mut self, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [f64]) -> Outcome {
+    /// fmi2Get*: every value reference is checked, then `write(i, value)` receives them all.
+    /// Generic over the writer so that each C type is converted in place, without a buffer.
+    pub fn get(&mut self, function: &str, ty: Type, vrs: &[ValueReference], mut write: impl FnMut(usize, f64)) -> Outcome {
         self.check(function, allowed::GET)?;
         for &vr in vrs {
             self.variable(function, vr, ty)?;
         }
         self.refresh();
         let values = self.model.values();
-        for (o, &vr) in out.iter_mut().zip(vrs) {
-            *o = values[vr as usize];
-        }
         // Finite inputs far outside the physical range (say 1e300 rad) can overflow an output;
         // say so rather than hand a NaN or Inf to the importer's solver.
         if let Some(&vr) = vrs.iter().find(|&&vr| !values[vr as usize].is_finite()) {
@@ -239,11 +213,15 @@ impl Instance {
             return Err(self.fail(function, Status::Error, &format!(
                 "{} is not finite ({}) for the current inputs and parameters", v.name, values[vr as usize])));
         }
+        for (i, &vr) in vrs.iter().enumerate() {
+            write(i, values[vr as usize]);
+        }
         Ok(Status::Ok)
     }
 
-    /// Write values after checking every one of them, so that a refused call changes nothing.
-    pub fn set(&mut self, function: &str, ty: Type, vrs: &[ValueReference], values: &[f64]) -> Outcome {
+    /// fmi2Set*: the value of `vrs[i]` is `value(i)`. Every one is checked before any is
+    /// written, so that a refused call changes nothing.
+    pub fn set(&mut self, function: &str, ty: Type, vrs: &[ValueReference], value: impl Fn(usize) -> f64) -> Outcome {
         self.check(function, allowed::SET)?;
         let phase = match self.state {
             State::Instantiated => SetPhase::Instantiated,
@@ -251,20 +229,21 @@ impl Instance {
             _ => SetPhase::Stepping,
         };
         let mut touches_parameters = false;
-        for (&vr, &x) in vrs.iter().zip(values) {
+        for (i, &vr) in vrs.iter().enumerate() {
             let v = self.variable(function, vr, ty)?;
             if !v.settable(phase) {
                 return Err(self.fail(function, Status::Error, &format!(
-                    "{} ({:?}, {:?}) cannot be set in state {}", v.name, v.causality, v.variability, self.state.name())));
+                    "{} ({:?}, {:?}) cannot be set in state {:?}", v.name, v.causality, v.variability, self.state)));
             }
+            let x = value(i);
             if !x.is_finite() {
                 return Err(self.fail(function, Status::Error, &format!("{} = {x} is not a finite number", v.name)));
             }
             touches_parameters |= v.causality == Causality::Parameter;
         }
         let store = self.model.values_mut();
-        for (&vr, &x) in vrs.iter().zip(values) {
-            store[vr as usize] = x;
+        for (i, &vr) in vrs.iter().enumerate() {
+            store[vr as usize] = value(i);
         }
         self.parameters_dirty |= touches_parameters;
         self.outputs_dirty = true;
@@ -452,7 +431,7 @@ impl Instance {
         }
         if !snap.state.belongs_to(self.interface) {
             return Err(self.fail(function, Status::Error, &format!(
-                "the FMU state is in {}, which a {:?} instance cannot be in", snap.state.name(), self.interface)));
+                "the FMU state is in {:?}, which a {:?} instance cannot be in", snap.state, self.interface)));
         }
         if snap.values.len() != self.model.values().len() {
             return Err(self.fail(function, Status::Error, "the FMU state has the wrong number of values"));

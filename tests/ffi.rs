@@ -115,6 +115,11 @@ fn illegal_calls_return_error_with_a_message_and_leave_the_instance_usable() {
         let vrs = [helicopter::U1, helicopter::PITCH];
         assert_eq!((fmi.set_real)(c, vrs.as_ptr(), 2, [5.0, 1.0].as_ptr()), ERROR);
         assert_eq!(fmi.get(c, helicopter::U1), 0.0);
+        // ... however long the call: 99 valid writes before the refused one change nothing.
+        let mut many = vec![helicopter::U1; 99];
+        many.push(helicopter::PITCH);
+        assert_eq!((fmi.set_real)(c, many.as_ptr(), many.len(), vec![7.0; 100].as_ptr()), ERROR);
+        assert_eq!(fmi.get(c, helicopter::U1), 0.0);
         // bad steps
         assert_eq!((fmi.do_step)(c, 0.0, 0.0, 1), ERROR);
         assert_eq!((fmi.do_step)(c, 0.0, -1.0, 1), ERROR);
@@ -131,7 +136,7 @@ fn illegal_calls_return_error_with_a_message_and_leave_the_instance_usable() {
     }
     let msgs = messages(env);
     let errors: Vec<_> = msgs.iter().filter(|m| m.0 == ERROR).collect();
-    assert_eq!(errors.len(), 16, "{errors:#?}");
+    assert_eq!(errors.len(), 17, "{errors:#?}");
     assert!(errors.iter().all(|m| m.2.starts_with("fmi2")), "messages name the function");
     assert!(errors.iter().any(|m| m.2.contains("not allowed in state Instantiated")));
 }
