@@ -1,12 +1,12 @@
 //! FMU state: a snapshot of everything an instance needs to continue bit-identically (the
-//! state machine's state, time, stop time, every value, and each model's hidden state such as
+//! interface and the state machine's state, time, stop time, every value, and each model's hidden state such as
 //! the integrator's next step size), and its self-describing byte form.
 //!
 //! Bytes (little-endian): magic "AEROFMUS", format version u32, GUID length u32 + GUID,
 //! payload length u64, payload, FNV-1a 64 checksum of everything before it. Hand-written rather
 //! than a serde format: the layout is a dozen fields, and every field is validated on the way in.
 
-use crate::instance::State;
+use crate::instance::{Interface, State};
 
 const MAGIC: &[u8; 8] = b"AEROFMUS";
 const VERSION: u32 = 1;
@@ -17,6 +17,7 @@ const LIVE: u64 = 0x534E_4150_5348_4F54; // "SNAPSHOT"
 pub struct Snapshot {
     live: u64,
     pub guid: &'static str,
+    pub interface: Interface,
     pub state: State,
     pub time: f64,
     pub stop_time: Option<f64>,
@@ -26,7 +27,16 @@ pub struct Snapshot {
 
 impl Snapshot {
     pub fn new(guid: &'static str) -> Self {
-        Snapshot { live: LIVE, guid, state: State::Instantiated, time: 0.0, stop_time: None, values: Vec::new(), hidden: Vec::new() }
+        Snapshot {
+            live: LIVE,
+            guid,
+            interface: Interface::CoSimulation,
+            state: State::Instantiated,
+            time: 0.0,
+            stop_time: None,
+            values: Vec::new(),
+            hidden: Vec::new(),
+        }
     }
 
     /// # Safety
@@ -45,6 +55,7 @@ impl Snapshot {
     }
 
     fn payload(&self, out: &mut Vec<u8>) {
+        out.push((self.interface == Interface::ModelExchange) as u8);
         out.push(state_code(self.state));
         out.extend_from_slice(&self.time.to_le_bytes());
         out.push(self.stop_time.is_some() as u8);
@@ -99,7 +110,12 @@ impl Snapshot {
         if len != r.0.len() {
             return Err(format!("payload length {len} does not match the {} bytes present", r.0.len()));
         }
-        let state = state_from_code(r.u8()?).ok_or("invalid state code")?;
+        let interface = match r.u8()? {
+            0 => Interface::CoSimulation,
+            1 => Interface::ModelExchange,
+            _ => return Err("invalid interface code".into()),
+        };
+        let state = state_from_code(r.u8()?).filter(|s| s.belongs_to(interface)).ok_or("invalid state code")?;
         let time = r.f64()?;
         let stop_defined = r.u8()?;
         let stop = r.f64()?;
@@ -111,7 +127,7 @@ impl Snapshot {
         if !time.is_finite() || values.iter().any(|v| !v.is_finite()) {
             return Err("non-finite time or value".into());
         }
-        Ok(Snapshot { live: LIVE, guid, state, time, stop_time: (stop_defined == 1).then_some(stop), values, hidden })
+        Ok(Snapshot { live: LIVE, guid, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), values, hidden })
     }
 }
 

@@ -398,6 +398,7 @@ impl Instance {
             None => fresh.insert(Box::new(Snapshot::new(guid))),
         };
         snap.guid = guid;
+        snap.interface = self.interface;
         snap.state = self.state;
         snap.time = self.time;
         snap.stop_time = self.stop_time;
@@ -429,9 +430,9 @@ impl Instance {
         if snap.guid != guid {
             return Err(self.fail(function, Status::Error, &format!("the FMU state belongs to another model ({})", snap.guid)));
         }
-        if !snap.state.belongs_to(self.interface) {
+        if snap.interface != self.interface || !snap.state.belongs_to(self.interface) {
             return Err(self.fail(function, Status::Error, &format!(
-                "the FMU state is in {:?}, which a {:?} instance cannot be in", snap.state, self.interface)));
+                "the FMU state was saved by a {:?} instance, this one is {:?}", snap.interface, self.interface)));
         }
         if snap.values.len() != self.model.values().len() {
             return Err(self.fail(function, Status::Error, "the FMU state has the wrong number of values"));
@@ -440,7 +441,7 @@ impl Instance {
             return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {msg}")));
         }
         for (v, x) in self.info.variables.iter().zip(&snap.values) {
-            if v.ty == crate::variables::Type::Boolean && *x != 0.0 && *x != 1.0 {
+            if v.ty == Type::Boolean && *x != 0.0 && *x != 1.0 {
                 return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {} = {x} is not a Boolean", v.name)));
             }
         }

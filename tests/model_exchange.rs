@@ -248,8 +248,17 @@ fn model_exchange_state_round_trip_and_interface_mismatch() {
         let mut back = [0.0; 11];
         assert_eq!((me.get_states)(c, back.as_mut_ptr(), 11), OK);
         assert_eq!(back.to_vec(), x);
-        // A Model Exchange state does not fit a Co-Simulation instance.
+        // A Model Exchange state does not fit a Co-Simulation instance ...
         assert_eq!((fmi.set_state)(cs, s), ERROR);
+        // ... not even one saved before initialization, in a state both interfaces have.
+        let (pm, pc) = (fmi.instantiate_me("Helicopter2DOF", 504), fmi.instantiate_cs("Helicopter2DOF", 504));
+        let mut early: *mut c_void = std::ptr::null_mut();
+        assert_eq!((fmi.get_state)(pm, &mut early), OK);
+        assert_eq!((fmi.set_state)(pc, early), ERROR);
+        assert_eq!((fmi.set_state)(pm, early), OK);
+        (fmi.free_state)(pm, &mut early);
+        (fmi.free)(pm);
+        (fmi.free)(pc);
         // Wrong lengths are refused.
         assert_eq!((me.set_states)(c, x.as_ptr(), 10), ERROR);
         assert_eq!((me.derivatives)(c, back.as_mut_ptr(), 12), ERROR);

@@ -154,12 +154,12 @@ fn calls() -> Vec<(&'static str, Call)> {
             }
             r
         }),
-        call!("fmi2SetFMUstate", fn(*mut c_void), |f, c| with_state(|s| f(c, *s))),
-        call!("fmi2FreeFMUstate", fn(*mut *mut c_void), |f, c| with_state(|s| f(c, s))),
-        call!("fmi2SerializedFMUstateSize", fn(*mut c_void, *mut usize), |f, c| with_state(|s| { let mut n = 0; f(c, *s, &mut n) })),
-        call!("fmi2SerializeFMUstate", fn(*mut c_void, *mut c_char, usize), |f, c| with_state(|s| { let mut b = [0 as c_char; 4096]; f(c, *s, b.as_mut_ptr(), b.len()) })),
+        call!("fmi2SetFMUstate", fn(*mut c_void), |f, c| with_state(c, |s| f(c, *s))),
+        call!("fmi2FreeFMUstate", fn(*mut *mut c_void), |f, c| with_state(c, |s| f(c, s))),
+        call!("fmi2SerializedFMUstateSize", fn(*mut c_void, *mut usize), |f, c| with_state(c, |s| { let mut n = 0; f(c, *s, &mut n) })),
+        call!("fmi2SerializeFMUstate", fn(*mut c_void, *mut c_char, usize), |f, c| with_state(c, |s| { let mut b = [0 as c_char; 4096]; f(c, *s, b.as_mut_ptr(), b.len()) })),
         call!("fmi2DeSerializeFMUstate", fn(*const c_char, usize, *mut *mut c_void), |f, c| {
-            let bytes = serialized();
+            let bytes = serialized(c);
             let mut s = std::ptr::null_mut();
             let r = f(c, bytes.as_ptr() as *const c_char, bytes.len(), &mut s);
             if !s.is_null() {
@@ -205,34 +205,30 @@ fn current_time(c: Component) -> f64 {
     unsafe { f(c, 2, &mut t) };
     t
 }
-/// Run `body` with a state taken from a fresh instance of the same model (so `c` accepts it);
+/// Run `body` with a state taken from `c` itself (fmi2GetFMUstate is allowed in every state);
 /// the state is freed afterwards unless `body` freed it (fmi2FreeFMUstate clears the pointer).
-fn with_state(body: impl FnOnce(&mut *mut c_void) -> c_int) -> c_int {
+fn with_state(c: Component, body: impl FnOnce(&mut *mut c_void) -> c_int) -> c_int {
     let fmi = Fmi::load();
-    let donor = fmi.instantiate_cs("Helicopter2DOF", 0);
     let mut s = std::ptr::null_mut();
     unsafe {
-        assert_eq!((fmi.get_state)(donor, &mut s), OK);
+        assert_eq!((fmi.get_state)(c, &mut s), OK);
         let r = body(&mut s);
         if !s.is_null() {
-            assert_eq!((fmi.free_state)(donor, &mut s), OK);
+            assert_eq!((fmi.free_state)(c, &mut s), OK);
         }
-        (fmi.free)(donor);
         r
     }
 }
-fn serialized() -> Vec<u8> {
+
+fn serialized(c: Component) -> Vec<u8> {
     let fmi = Fmi::load();
-    let donor = fmi.instantiate_cs("Helicopter2DOF", 0);
-    let mut s = std::ptr::null_mut();
-    let mut n = 0;
+    let (mut s, mut n) = (std::ptr::null_mut(), 0);
     unsafe {
-        assert_eq!((fmi.get_state)(donor, &mut s), OK);
-        assert_eq!((fmi.state_size)(donor, s, &mut n), OK);
+        assert_eq!((fmi.get_state)(c, &mut s), OK);
+        assert_eq!((fmi.state_size)(c, s, &mut n), OK);
         let mut b = vec![0u8; n];
-        assert_eq!((fmi.serialize)(donor, s, b.as_mut_ptr() as *mut c_char, n), OK);
-        (fmi.free_state)(donor, &mut s);
-        (fmi.free)(donor);
+        assert_eq!((fmi.serialize)(c, s, b.as_mut_ptr() as *mut c_char, n), OK);
+        assert_eq!((fmi.free_state)(c, &mut s), OK);
         b
     }
 }

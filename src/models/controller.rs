@@ -249,7 +249,7 @@ pub struct Controller {
     switches: f64,
 }
 
-const HIDDEN: usize = 15;
+const HIDDEN: usize = 14;
 /// Switches per block of the storm guard: enough to average out a burst at a real crossing,
 /// few enough that a storm is stopped after at most twice as many events.
 const STORM_BLOCK: f64 = 100.0;
@@ -606,16 +606,12 @@ impl Model for Controller {
         out.push(self.initialized as u8 as f64);
         out.extend_from_slice(&self.tau);
         out.extend_from_slice(&[self.t0, self.sample_index, self.window, self.switches]);
-        out.push(self.model_exchange as u8 as f64);
     }
 
     fn check_hidden(&self, hidden: &[f64]) -> Result<(), String> {
         let flag = |x: f64| x == 0.0 || x == 1.0;
-        if hidden.len() != HIDDEN || !flag(hidden[0]) || !flag(hidden[HIDDEN - 1]) || hidden.iter().any(|x| !x.is_finite()) {
+        if hidden.len() != HIDDEN || !flag(hidden[0]) || hidden.iter().any(|x| !x.is_finite()) {
             return Err("malformed controller state".into());
-        }
-        if (hidden[HIDDEN - 1] == 1.0) != self.model_exchange {
-            return Err("the state was saved by an instance of the other interface type".into());
         }
         Ok(())
     }
