@@ -7,6 +7,7 @@
 #![allow(clippy::missing_safety_doc)]
 
 use crate::fmu_state::Snapshot;
+use crate::handle::{free_handle, from_handle, into_handle};
 use crate::instance::{Instance, Interface, allowed};
 use crate::logger::{Logger, LoggerFn};
 use crate::model_description::guid;
@@ -43,13 +44,13 @@ fn outcome(r: Result<Status, Status>) -> c_int {
 /// Run `f` on the instance behind `c`, with panics caught. NULL or foreign pointers give
 /// fmi2Error (there is no logger to tell).
 fn with(c: Component, function: &'static str, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
-    // SAFETY: the importer passes what fmi2Instantiate returned (or NULL); see from_ptr.
-    let Some(inst) = (unsafe { Instance::from_ptr(c) }) else {
+    // SAFETY: the importer passes what fmi2Instantiate returned (or NULL); see from_handle.
+    let Some(inst) = (unsafe { from_handle::<Instance>(c) }) else {
         return code(Status::Error);
     };
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(status) => status,
-        Err(_) => match unsafe { Instance::from_ptr(c) } {
+        Err(_) => match unsafe { from_handle::<Instance>(c) } {
             Some(inst) => code(inst.poison(function)),
             None => code(Status::Error),
         },
@@ -156,7 +157,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             status::MODEL_EXCHANGE => Interface::ModelExchange,
             other => return refuse(&format!("fmuType {other} is not a valid fmi2Type")),
         };
-        Box::into_raw(Instance::new(info, interface, logger, logging_on != 0)) as Component
+        into_handle(Box::new(Instance::new(info, interface, logger, logging_on != 0)))
     });
     result.unwrap_or(std::ptr::null_mut())
 }
@@ -164,12 +165,12 @@ pub unsafe extern "C" fn fmi2Instantiate(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeInstance(c: Component) {
     let _ = catch_unwind(|| {
-        // SAFETY: see Instance::from_ptr; after retire the pointer is refused if used again.
-        if let Some(inst) = unsafe { Instance::from_ptr(c) }
+        // SAFETY: see from_handle; a freed pointer is refused if it is used again.
+        if let Some(inst) = unsafe { from_handle::<Instance>(c) }
             && inst.check("fmi2FreeInstance", allowed::ANY).is_ok()
         {
-            inst.retire();
-            drop(unsafe { Box::from_raw(c as *mut Instance) });
+            inst.logger.log(Status::Ok, "instance freed");
+            unsafe { free_handle::<Instance>(c) };
         }
     });
 }
@@ -299,14 +300,14 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> 
         let reuse = if given.is_null() {
             None
         } else {
-            match unsafe { Snapshot::from_ptr(given) } {
+            match unsafe { from_handle::<Snapshot>(given) } {
                 Some(s) => Some(s),
                 None => return code(inst.fail(F, Status::Error, "*FMUstate is neither NULL nor a state of this FMU")),
             }
         };
         match inst.save_state(reuse) {
             Ok(Some(fresh)) => {
-                unsafe { *state = Box::into_raw(fresh) as FmuState };
+                unsafe { *state = into_handle(fresh) };
                 code(Status::Ok)
             }
             Ok(None) => code(Status::Ok),
@@ -320,8 +321,8 @@ fn snapshot<'a>(inst: &Instance, function: &str, state: FmuState) -> Result<&'a 
     if state.is_null() {
         return Err(null_argument(inst, function, "FMUstate"));
     }
-    // SAFETY: see Snapshot::from_ptr.
-    unsafe { Snapshot::from_ptr(state) }.ok_or_else(|| code(inst.fail(function, Status::Error, "FMUstate is not a state of this FMU")))
+    // SAFETY: see from_handle.
+    unsafe { from_handle::<Snapshot>(state) }.ok_or_else(|| code(inst.fail(function, Status::Error, "FMUstate is not a state of this FMU")))
 }
 
 #[unsafe(no_mangle)]
@@ -342,10 +343,11 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) ->
             return code(Status::Ok);
         }
         match snapshot(inst, F, unsafe { *state }) {
-            Ok(snap) => {
-                snap.retire();
-                drop(unsafe { Box::from_raw(*state as *mut Snapshot) });
-                unsafe { *state = std::ptr::null_mut() };
+            Ok(_) => {
+                unsafe {
+                    free_handle::<Snapshot>(*state);
+                    *state = std::ptr::null_mut();
+                }
                 code(Status::Ok)
             }
             Err(s) => s,
@@ -406,7 +408,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, bytes: *const c_c
         }
         let given = unsafe { *state };
         if !given.is_null() {
-            match unsafe { Snapshot::from_ptr(given) } {
+            match unsafe { from_handle::<Snapshot>(given) } {
                 Some(existing) => {
                     *existing = snap;
                     return code(Status::Ok);
@@ -414,7 +416,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, bytes: *const c_c
                 None => return code(inst.fail(F, Status::Error, "*FMUstate is neither NULL nor a state of this FMU")),
             }
         }
-        unsafe { *state = Box::into_raw(Box::new(snap)) as FmuState };
+        unsafe { *state = into_handle(Box::new(snap)) };
         code(Status::Ok)
     })
 }

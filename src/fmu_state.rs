@@ -6,16 +6,16 @@
 //! payload length u64, payload, FNV-1a 64 checksum of everything before it. Hand-written rather
 //! than a serde format: the layout is a dozen fields, and every field is validated on the way in.
 
+use crate::handle::Tagged;
 use crate::instance::{Interface, State};
 
 const MAGIC: &[u8; 8] = b"AEROFMUS";
 const VERSION: u32 = 1;
-/// Guards fmi2SetFMUstate against pointers that are not snapshots.
-const LIVE: u64 = 0x534E_4150_5348_4F54; // "SNAPSHOT"
 
 #[derive(Clone, Debug, PartialEq)]
+#[repr(C)]
 pub struct Snapshot {
-    live: u64,
+    tag: u64,
     pub guid: &'static str,
     pub interface: Interface,
     pub state: State,
@@ -25,10 +25,17 @@ pub struct Snapshot {
     pub hidden: Vec<f64>,
 }
 
+impl Tagged for Snapshot {
+    const TAG: u64 = 0x534E_4150_5348_4F54; // "SNAPSHOT"
+    fn tag_mut(&mut self) -> &mut u64 {
+        &mut self.tag
+    }
+}
+
 impl Snapshot {
     pub fn new(guid: &'static str) -> Self {
         Snapshot {
-            live: LIVE,
+            tag: Self::TAG,
             guid,
             interface: Interface::CoSimulation,
             state: State::Instantiated,
@@ -37,21 +44,6 @@ impl Snapshot {
             values: Vec::new(),
             hidden: Vec::new(),
         }
-    }
-
-    /// # Safety
-    /// `ptr` must be NULL or a pointer made by `Box::into_raw` on a `Snapshot` not yet freed.
-    pub unsafe fn from_ptr<'a>(ptr: *mut core::ffi::c_void) -> Option<&'a mut Snapshot> {
-        let s = ptr as *mut Snapshot;
-        if s.is_null() || !s.is_aligned() {
-            return None;
-        }
-        let s = unsafe { &mut *s };
-        (s.live == LIVE).then_some(s)
-    }
-
-    pub fn retire(&mut self) {
-        self.live = 0;
     }
 
     fn payload(&self, out: &mut Vec<u8>) {
@@ -127,7 +119,7 @@ impl Snapshot {
         if !time.is_finite() || values.iter().any(|v| !v.is_finite()) {
             return Err("non-finite time or value".into());
         }
-        Ok(Snapshot { live: LIVE, guid, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), values, hidden })
+        Ok(Snapshot { tag: Self::TAG, guid, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), values, hidden })
     }
 }
 

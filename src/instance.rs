@@ -3,6 +3,7 @@
 //! `extern "C"` skin in `ffi.rs` only converts arguments.
 
 use crate::fmu_state::Snapshot;
+use crate::handle::Tagged;
 use crate::logger::Logger;
 use crate::model::{EventUpdate, Model, ModelInfo};
 use crate::status::Status;
@@ -82,12 +83,9 @@ pub mod allowed {
     pub const NEVER: u32 = 0;
 }
 
-/// Guards the FFI layer against pointers that are not (or no longer) instances.
-const MAGIC: u64 = 0x4145_524F_464D_5532; // "AEROFMU2"
-
 #[repr(C)]
 pub struct Instance {
-    magic: u64,
+    tag: u64,
     pub info: &'static ModelInfo,
     pub interface: Interface,
     model: Box<dyn Model>,
@@ -104,10 +102,17 @@ pub struct Instance {
 
 type Outcome = Result<Status, Status>;
 
+impl Tagged for Instance {
+    const TAG: u64 = 0x4145_524F_464D_5532; // "AEROFMU2"
+    fn tag_mut(&mut self) -> &mut u64 {
+        &mut self.tag
+    }
+}
+
 impl Instance {
-    pub fn new(info: &'static ModelInfo, interface: Interface, logger: Logger, logging_on: bool) -> Box<Self> {
-        let inst = Box::new(Instance {
-            magic: MAGIC,
+    pub fn new(info: &'static ModelInfo, interface: Interface, logger: Logger, logging_on: bool) -> Self {
+        let inst = Instance {
+            tag: Self::TAG,
             info,
             interface,
             model: Self::fresh_model(info, interface),
@@ -118,7 +123,7 @@ impl Instance {
             outputs_dirty: true,
             logging_on,
             logger,
-        });
+        };
         inst.logger.log(Status::Ok, &format!("instantiated {} for {interface:?}", info.model_identifier));
         inst
     }
@@ -127,25 +132,6 @@ impl Instance {
         let mut model = (info.new)();
         model.configure(interface == Interface::ModelExchange);
         model
-    }
-
-    /// # Safety
-    /// `ptr` must be NULL or a pointer obtained from `Box::into_raw` on an `Instance` that has
-    /// not been freed. The magic number catches the common misuse of a freed instance.
-    pub unsafe fn from_ptr<'a>(ptr: *mut core::ffi::c_void) -> Option<&'a mut Instance> {
-        let inst = ptr as *mut Instance;
-        if inst.is_null() || !inst.is_aligned() {
-            return None;
-        }
-        // SAFETY: per the contract above.
-        let inst = unsafe { &mut *inst };
-        (inst.magic == MAGIC).then_some(inst)
-    }
-
-    /// Invalidate the magic number so that a later call with a dangling pointer is refused.
-    pub fn retire(&mut self) {
-        self.magic = 0;
-        self.logger.log(Status::Ok, "instance freed");
     }
 
     /// Log `message` with `status` for `function` and return the status.
@@ -331,13 +317,9 @@ impl Instance {
 
     pub fn reset(&mut self) -> Outcome {
         self.check("fmi2Reset", allowed::ANY)?;
-        self.model = Self::fresh_model(self.info, self.interface);
-        self.state = State::Instantiated;
-        self.time = 0.0;
-        self.stop_time = None;
-        self.parameters_dirty = true;
-        self.outputs_dirty = true;
-        self.logger.set_all(self.logging_on);
+        let mut logger = std::mem::replace(&mut self.logger, Logger::new(None, std::ptr::null_mut(), "", false));
+        logger.set_all(self.logging_on);
+        *self = Instance::new(self.info, self.interface, logger, self.logging_on);
         self.logger.log(Status::Ok, "reset to the freshly instantiated state");
         Ok(Status::Ok)
     }

@@ -11,6 +11,7 @@
 
 pub mod ffi;
 pub mod fmu_state;
+pub mod handle;
 pub mod instance;
 pub mod logger;
 pub mod model;
