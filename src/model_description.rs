@@ -43,15 +43,13 @@ struct FmiModelDescription<'a> {
     structure: ModelStructure,
 }
 
-/// The capability flags: each one says what the implementation really does.
-#[derive(Serialize)]
-struct ModelExchange<'a> {
+/// The capability flags both interfaces declare; each one says what the implementation does.
+#[derive(Serialize, Clone, Copy)]
+struct Common<'a> {
     #[serde(rename = "@modelIdentifier")]
     model_identifier: &'a str,
     #[serde(rename = "@needsExecutionTool")]
     needs_execution_tool: bool,
-    #[serde(rename = "@completedIntegratorStepNotNeeded")]
-    completed_integrator_step_not_needed: bool,
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
     only_once_per_process: bool,
     #[serde(rename = "@canNotUseMemoryManagementFunctions")]
@@ -65,11 +63,17 @@ struct ModelExchange<'a> {
 }
 
 #[derive(Serialize)]
+struct ModelExchange<'a> {
+    #[serde(flatten)]
+    common: Common<'a>,
+    #[serde(rename = "@completedIntegratorStepNotNeeded")]
+    completed_integrator_step_not_needed: bool,
+}
+
+#[derive(Serialize)]
 struct CoSimulation<'a> {
-    #[serde(rename = "@modelIdentifier")]
-    model_identifier: &'a str,
-    #[serde(rename = "@needsExecutionTool")]
-    needs_execution_tool: bool,
+    #[serde(flatten)]
+    common: Common<'a>,
     #[serde(rename = "@canHandleVariableCommunicationStepSize")]
     variable_step: bool,
     #[serde(rename = "@canInterpolateInputs")]
@@ -78,16 +82,6 @@ struct CoSimulation<'a> {
     max_output_derivative_order: u32,
     #[serde(rename = "@canRunAsynchronuously")]
     asynchronous: bool,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
-    only_once_per_process: bool,
-    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
-    no_memory_functions: bool,
-    #[serde(rename = "@canGetAndSetFMUstate")]
-    get_set_state: bool,
-    #[serde(rename = "@canSerializeFMUstate")]
-    serialize_state: bool,
-    #[serde(rename = "@providesDirectionalDerivative")]
-    directional_derivative: bool,
 }
 
 #[derive(Serialize)]
@@ -349,6 +343,15 @@ fn structure(info: &ModelInfo) -> ModelStructure {
 }
 
 fn render(info: &ModelInfo, guid: &str) -> String {
+    let common = Common {
+        model_identifier: info.model_identifier,
+        needs_execution_tool: false,
+        only_once_per_process: false,
+        no_memory_functions: true,
+        get_set_state: true,
+        serialize_state: true,
+        directional_derivative: info.directional_derivatives,
+    };
     let md = FmiModelDescription {
         fmi_version: "2.0",
         model_name: info.model_identifier,
@@ -358,28 +361,13 @@ fn render(info: &ModelInfo, guid: &str) -> String {
         generation_tool: GENERATION_TOOL,
         naming: "flat",
         event_indicators: info.event_indicators,
-        model_exchange: ModelExchange {
-            model_identifier: info.model_identifier,
-            needs_execution_tool: false,
-            completed_integrator_step_not_needed: true,
-            only_once_per_process: false,
-            no_memory_functions: true,
-            get_set_state: true,
-            serialize_state: true,
-            directional_derivative: info.directional_derivatives,
-        },
+        model_exchange: ModelExchange { common, completed_integrator_step_not_needed: true },
         co_simulation: CoSimulation {
-            model_identifier: info.model_identifier,
-            needs_execution_tool: false,
+            common,
             variable_step: true,
             interpolate_inputs: false,
             max_output_derivative_order: 0,
             asynchronous: false,
-            only_once_per_process: false,
-            no_memory_functions: true,
-            get_set_state: true,
-            serialize_state: true,
-            directional_derivative: info.directional_derivatives,
         },
         units: UnitDefinitions { units: units(info) },
         log_categories: LogCategories {
