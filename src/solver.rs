@@ -54,13 +54,15 @@ const E: [f64; 7] = [
 ];
 
 /// Integrate `dx/dt = f(t, x)` from `t0` to `t1`, updating `x` in place only on success.
-/// `h` is the step size to try first; on return it holds the step size to try next time.
-/// Returns the number of accepted steps.
+/// `slope` is f(t0, x), which callers usually have already. `h` is the step size to try
+/// first; on return it holds the step size to try next time. Returns the number of accepted
+/// steps.
 pub fn integrate<const N: usize>(
     mut f: impl FnMut(f64, &[f64; N]) -> [f64; N],
     t0: f64,
     t1: f64,
     x: &mut [f64; N],
+    slope: [f64; N],
     h: &mut f64,
     tol: Tolerance,
 ) -> Result<usize, SolverError> {
@@ -74,7 +76,7 @@ pub fn integrate<const N: usize>(
     let mut accepted = 0;
     let mut tries = 0;
     let mut k = [[0.0; N]; 7];
-    k[0] = f(t, &y);
+    k[0] = slope;
     loop {
         let remaining = t1 - t;
         // Land exactly on t1: take the remainder when the next step would reach or nearly
@@ -152,7 +154,7 @@ mod tests {
     fn exponential_decay_is_exact_to_tolerance() {
         let mut x = [1.0];
         let mut h = 0.0;
-        integrate(|_, x| [-2.0 * x[0]], 0.0, 3.0, &mut x, &mut h, TOL).unwrap();
+        integrate(|_, x| [-2.0 * x[0]], 0.0, 3.0, &mut x, [-2.0], &mut h, TOL).unwrap();
         assert!((x[0] - (-6.0f64).exp()).abs() < 1e-12);
     }
 
@@ -161,11 +163,14 @@ mod tests {
         let f = |_: f64, x: &[f64; 2]| [x[1], -x[0]];
         let mut whole = [1.0, 0.0];
         let mut h = 0.0;
-        integrate(f, 0.0, 10.0, &mut whole, &mut h, TOL).unwrap();
+        let slope = f(0.0, &whole);
+        integrate(f, 0.0, 10.0, &mut whole, slope, &mut h, TOL).unwrap();
         let mut pieces = [1.0, 0.0];
         let mut h = 0.0;
         for k in 0..10_000 {
-            integrate(f, k as f64 * 1e-3, (k + 1) as f64 * 1e-3, &mut pieces, &mut h, TOL).unwrap();
+            let t = k as f64 * 1e-3;
+            let slope = f(t, &pieces);
+            integrate(f, t, t + 1e-3, &mut pieces, slope, &mut h, TOL).unwrap();
         }
         for (a, b) in whole.iter().zip(pieces) {
             assert!((a - b).abs() < 1e-10, "{a} vs {b}");
@@ -178,7 +183,7 @@ mod tests {
         let mut x = [1.0];
         let mut h = 0.0;
         let tol = Tolerance { max_steps: 1000, ..TOL };
-        let r = integrate(|_, x| [x[0] * x[0]], 0.0, 2.0, &mut x, &mut h, tol);
+        let r = integrate(|_, x| [x[0] * x[0]], 0.0, 2.0, &mut x, [1.0], &mut h, tol);
         assert!(r.is_err());
         assert_eq!(x, [1.0]);
     }

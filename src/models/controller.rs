@@ -262,7 +262,8 @@ impl Default for Controller {
 
 impl Controller {
     pub fn new() -> Self {
-        let mut c = Controller {
+        // Calculated values are derived when the instance first refreshes.
+        Controller {
             v: INFO.start_values(),
             model_exchange: false,
             initialized: false,
@@ -271,10 +272,7 @@ impl Controller {
             sample_index: 0.0,
             window: 0.0,
             switches: 0.0,
-        };
-        c.update_parameters();
-        c.update_outputs(0.0);
-        c
+        }
     }
 
     fn r(&self, vr: u32) -> f64 {
@@ -494,14 +492,12 @@ impl Model for Controller {
     }
 
     fn exit_initialization(&mut self, t: f64) {
-        self.update_parameters();
+        // The instance refreshed parameters and outputs at t just before: the first sample.
         self.initialized = true;
         self.t0 = t;
         self.sample_index = 0.0;
         self.window = t;
         self.switches = 0.0;
-        self.sample(t, true);
-        self.rates();
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
@@ -546,12 +542,12 @@ impl Model for Controller {
                 if t >= next - 1e-9 * period {
                     self.sample_index = ((t - self.t0) / period + 1e-6).floor();
                     self.sample(t, true);
-                    self.rates();
                 }
                 Ok(EventUpdate { states_changed: false, next_event_time: Some(self.t0 + (self.sample_index + 1.0) * period) })
             }
             Mode::Continuous => {
-                self.sample(t, false);
+                // u is current: the instance refreshed the outputs before this call, and marks
+                // them stale after it, so d and the rates follow the new levels by themselves.
                 let mut switched = false;
                 for k in 0..2 {
                     let (l, u0) = (self.r(L[k]), self.r(U0[k]));
@@ -568,7 +564,6 @@ impl Model for Controller {
                             q_new = neighbour(q, l, u0, u > 0.5 * (lo + hi));
                         }
                         self.set(U[k], q_new);
-                        self.set(D[k], q_new - u);
                         switched = true;
                     }
                 }
@@ -584,7 +579,6 @@ impl Model for Controller {
                         self.window = t;
                         self.switches = 0.0;
                     }
-                    self.rates();
                 }
                 Ok(EventUpdate::default())
             }

@@ -170,9 +170,8 @@ pub struct Helicopter {
 
 impl Helicopter {
     pub fn new() -> Self {
-        let mut h = Helicopter { v: INFO.start_values(), next_step: 0.0 };
-        h.update_parameters();
-        h
+        // Calculated parameters are derived when the instance first refreshes.
+        Helicopter { v: INFO.start_values(), next_step: 0.0 }
     }
 
     fn r(&self, vr: u32) -> f64 {
@@ -190,7 +189,7 @@ impl Helicopter {
     }
 
     fn state(&self) -> [f64; 4] {
-        [PITCH, YAW, PITCH_RATE, YAW_RATE].map(|vr| self.r(vr))
+        STATES.map(|vr| self.r(vr))
     }
 }
 
@@ -292,10 +291,12 @@ impl Model for Helicopter {
         let rtol = self.r(SOLVER_TOLERANCE);
         let tol = Tolerance { rtol, atol: rtol * 1e-3, max_steps: 1_000_000 };
         let mut x = self.state();
+        // The instance refreshed the derivatives at (t, x, u) before this call: the first slope.
+        let slope = DER.map(|vr| self.r(vr));
         let mut next = self.next_step;
-        solver::integrate(|_, x| coeffs.rhs(x, v), t, t + h, &mut x, &mut next, tol)
+        solver::integrate(|_, x| coeffs.rhs(x, v), t, t + h, &mut x, slope, &mut next, tol)
             .map_err(|e| StepFailure(format!("plant integration failed: {e}")))?;
-        for (vr, value) in [PITCH, YAW, PITCH_RATE, YAW_RATE].into_iter().zip(x) {
+        for (vr, value) in STATES.into_iter().zip(x) {
             self.v[vr as usize] = value;
         }
         self.next_step = next;
@@ -324,7 +325,8 @@ mod tests {
 
     #[test]
     fn defaults_reproduce_the_papers_initial_estimates() {
-        let h = Helicopter::new();
+        let mut h = Helicopter::new();
+        h.update_parameters();
         let c = h.coefficients();
         let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * b.abs();
         for (a, b) in c.theta1.iter().zip([0.322, 1.8436, 0.0007]) {
@@ -354,6 +356,8 @@ mod tests {
     #[test]
     fn hanging_at_rest_stays_at_rest() {
         let mut h = Helicopter::new();
+        h.update_parameters();
+        h.update_outputs(0.0);
         h.exit_initialization(0.0);
         h.do_step(0.0, 1.0).unwrap();
         assert_eq!(h.state(), [0.0; 4]);
