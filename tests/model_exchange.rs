@@ -178,13 +178,9 @@ fn continuous_controller_switches_levels_at_state_events_and_guards_against_stor
     let me = Me::load(&fmi.lib);
     let env = 503;
     let c = fmi.instantiate_me("QuantizedAdaptiveController", env);
+    let parameters = [(controller::SAMPLE_PERIOD, 0.0), (controller::L[0], 1.0), (controller::L[1], 1.0), (controller::HYSTERESIS, 0.0), (controller::MAX_EVENT_RATE, 1e3)];
+    fmi.initialize_with(c, 0.0, &parameters);
     unsafe {
-        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        assert_eq!((fmi.enter_init)(c), OK);
-        for (vr, x) in [(controller::SAMPLE_PERIOD, 0.0), (controller::L[0], 1.0), (controller::L[1], 1.0), (controller::HYSTERESIS, 0.0), (controller::MAX_EVENT_RATE, 1e3)] {
-            assert_eq!(fmi.set(c, vr, x), OK);
-        }
-        assert_eq!((fmi.exit_init)(c), OK);
         let mut info = EventInfo::default();
         assert_eq!((me.new_discrete)(c, &mut info), OK);
         assert_eq!(info.next_event_time_defined, 0);

@@ -36,15 +36,10 @@ fn a_step_that_cannot_be_completed_is_discarded_with_the_last_good_values() {
 fn det_b_hat_below_its_minimum_is_discarded() {
     let fmi = Fmi::load();
     let c = fmi.instantiate_cs("QuantizedAdaptiveController", 302);
+    // Let det B̂ shrink freely: wide box, fast adaptation, and the minimum at det B̂(0).
+    let det0 = 0.0506 * 0.081 + 0.0506 * 0.0645;
+    fmi.initialize_with(c, 0.0, &[(controller::DET_B_MIN, det0 * 0.999), (controller::HAT_MIN[5], 1e-6), (controller::GAMMA[5], 100.0), (controller::GAMMA[6], 100.0)]);
     unsafe {
-        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        assert_eq!((fmi.enter_init)(c), OK);
-        // Let det B̂ shrink freely: wide box, fast adaptation, and the minimum at det B̂(0).
-        let det0 = 0.0506 * 0.081 + 0.0506 * 0.0645;
-        for (vr, x) in [(controller::DET_B_MIN, det0 * 0.999), (controller::HAT_MIN[5], 1e-6), (controller::GAMMA[5], 100.0), (controller::GAMMA[6], 100.0)] {
-            assert_eq!(fmi.set(c, vr, x), OK);
-        }
-        assert_eq!((fmi.exit_init)(c), OK);
         // A large pitch error: z3 > 0 and u1 < 0 drive β̂11 down (eq. 26).
         assert_eq!(fmi.set(c, controller::PITCH, 0.5), OK);
         let mut t = 0.0;

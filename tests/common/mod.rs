@@ -182,9 +182,17 @@ impl Fmi {
     }
 
     pub fn initialize(&self, c: Component, start: f64) {
+        self.initialize_with(c, start, &[]);
+    }
+
+    /// Set up at `start`, set the Real `parameters` in initialization mode, leave it.
+    pub fn initialize_with(&self, c: Component, start: f64, parameters: &[(u32, f64)]) {
         unsafe {
             assert_eq!((self.setup)(c, 0, 0.0, start, 0, 0.0), OK);
             assert_eq!((self.enter_init)(c), OK);
+            for &(vr, x) in parameters {
+                assert_eq!(self.set(c, vr, x), OK);
+            }
             assert_eq!((self.exit_init)(c), OK);
         }
     }
@@ -212,16 +220,9 @@ impl<'a> Loop<'a> {
     pub fn new(fmi: &'a Fmi, env: usize, l: f64) -> Loop<'a> {
         let plant = fmi.instantiate_cs("Helicopter2DOF", env);
         let ctrl = fmi.instantiate_cs("QuantizedAdaptiveController", env);
-        unsafe {
-            assert_eq!((fmi.setup)(plant, 0, 0.0, 0.0, 0, 0.0), OK);
-            assert_eq!((fmi.setup)(ctrl, 0, 0.0, 0.0, 0, 0.0), OK);
-            assert_eq!((fmi.enter_init)(plant), OK);
-            assert_eq!((fmi.enter_init)(ctrl), OK);
-            let l_vrs = [53u32, 54];
-            assert_eq!((fmi.set_real)(ctrl, l_vrs.as_ptr(), 2, [l, l].as_ptr()), OK);
-            assert_eq!((fmi.exit_init)(plant), OK);
-            assert_eq!((fmi.exit_init)(ctrl), OK);
-        }
+        fmi.initialize(plant, 0.0);
+        let quantizer = aero_fmu::models::controller::L;
+        fmi.initialize_with(ctrl, 0.0, &[(quantizer[0], l), (quantizer[1], l)]);
         Loop { fmi, plant, ctrl, t: 0.0 }
     }
 
