@@ -354,12 +354,21 @@ mod tests {
     }
 
     #[test]
-    fn hanging_at_rest_stays_at_rest() {
+    fn level_spin_decays_as_the_closed_form() {
+        // At pitch 0 with no voltage, eq. (3) leaves dx4/dt = -θ2,1 x4: an exact exponential,
+        // with ψ(t) = (1 - e^(-θ2,1 t)) / θ2,1 and the pitch at rest.
         let mut h = Helicopter::new();
+        h.v[YAW_RATE as usize] = 1.0;
         h.update_parameters();
-        h.update_outputs(0.0);
         h.exit_initialization(0.0);
-        h.do_step(0.0, 1.0).unwrap();
-        assert_eq!(h.state(), [0.0; 4]);
+        for k in 0..4 {
+            h.update_outputs(k as f64 * 0.25);
+            h.do_step(k as f64 * 0.25, 0.25).unwrap();
+        }
+        let a = h.r(THETA2[0]);
+        let [pitch, yaw, pitch_rate, yaw_rate] = h.state();
+        assert_eq!([pitch, pitch_rate], [0.0, 0.0]);
+        assert!((yaw_rate - (-a).exp()).abs() < 1e-10, "{yaw_rate}");
+        assert!((yaw - (1.0 - (-a).exp()) / a).abs() < 1e-10, "{yaw}");
     }
 }
