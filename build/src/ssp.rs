@@ -10,9 +10,15 @@
 //! quantized scenario (l1 = l2 = 1 V) are bound inline with an `ssv:ParameterSet`; all other
 //! values are the FMUs' defaults, which already are the paper's.
 //!
-//! libcosim reads the SSD with boost::property_tree, which does not resolve namespaces: the
-//! element names must carry exactly the prefixes `ssd:`, `ssc:`, `ssv:` (and `osp:` for its
-//! fixed-step annotation), as written here.
+//! The co-simulation algorithm is not part of SSP 1.0, so each importer takes it from a vendor
+//! annotation of its own, both written from [`STEP_SIZE`]: libcosim from `osp:FixedStepAlgorithm`
+//! in the `ssd:DefaultExperiment`, OMSimulator from `oms:FixedStepMaster` in the system's
+//! `ssd:Annotations` (without it OMSimulator cannot tell which kind of system to create and
+//! refuses the import).
+//!
+//! libcosim reads the SSD with boost::property_tree and OMSimulator with pugixml, neither of
+//! which resolves namespaces: the element names must carry exactly the prefixes `ssd:`, `ssc:`,
+//! `ssv:`, `osp:` and `oms:`, as written here.
 
 use aero_fmu::model::ModelInfo;
 use aero_fmu::model_description::real_text;
@@ -43,8 +49,19 @@ pub const CONTROLLER_PARAMETERS: &[(&str, f64)] = &[
 
 pub const START_TIME: f64 = 0.0;
 pub const STOP_TIME: f64 = 50.0;
-/// Communication step of the main job; given to libcosim as its default fixed-step algorithm.
+/// Communication step of the main job; given to libcosim and OMSimulator as their fixed step.
 pub const STEP_SIZE: f64 = 1e-3;
+
+/// Namespace of OMSimulator's annotations, as OMSimulator writes it.
+pub const OMS_NAMESPACE: &str = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
+/// Annotation type OMSimulator looks for; it reads only the first `ssc:Annotation` of the system.
+pub const OMS_ANNOTATION_TYPE: &str = "org.openmodelica";
+/// OMSimulator's master algorithm for a weakly coupled system with a fixed step.
+pub const OMS_MASTER: &str = "oms-ma";
+/// OMSimulator's own default tolerances. It hands the relative one to fmi2SetupExperiment,
+/// whose tolerance both FMUs ignore (the plant integrates to its parameter `solver_tolerance`),
+/// so they do not change the results.
+pub const OMS_TOLERANCE: f64 = 1e-4;
 
 /// Writes the .ssp archive to `path` with the two .fmu archives as given (byte for byte).
 pub fn write_ssp(path: &Path, plant_fmu: &[u8], controller_fmu: &[u8]) -> Result<(), String> {
@@ -180,18 +197,22 @@ fn component(out: &mut String, name: &str, info: &ModelInfo, parameters: &[(&str
 
 /// The text of `SystemStructure.ssd`.
 pub fn system_structure() -> Result<String, String> {
-    let mut s = String::from(concat!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n",
-        "<ssd:SystemStructureDescription version=\"1.0\" name=\"HelicopterLoop\"",
-        " generationTool=\"aero-fmu-package\"\n",
-        "    xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\"\n",
-        "    xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\"\n",
-        "    xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\"\n",
-        "    xmlns:osp=\"http://opensimulationplatform.com/SSP/OSPAnnotations\">\n",
-        "  <ssd:System name=\"HelicopterLoop\" description=\"Quanser Aero 2-DOF helicopter under ",
-        "adaptive backstepping control with uniformly quantized inputs (l1 = l2 = 1 V)\">\n",
-        "    <ssd:Elements>\n",
-    ));
+    let mut s = format!(
+        concat!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n",
+            "<ssd:SystemStructureDescription version=\"1.0\" name=\"HelicopterLoop\"",
+            " generationTool=\"aero-fmu-package\"\n",
+            "    xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\"\n",
+            "    xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\"\n",
+            "    xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\"\n",
+            "    xmlns:osp=\"http://opensimulationplatform.com/SSP/OSPAnnotations\"\n",
+            "    xmlns:oms=\"{oms}\">\n",
+            "  <ssd:System name=\"HelicopterLoop\" description=\"Quanser Aero 2-DOF helicopter under ",
+            "adaptive backstepping control with uniformly quantized inputs (l1 = l2 = 1 V)\">\n",
+            "    <ssd:Elements>\n",
+        ),
+        oms = OMS_NAMESPACE
+    );
     component(&mut s, PLANT, &helicopter::INFO, &[])?;
     component(&mut s, CONTROLLER, &controller::INFO, CONTROLLER_PARAMETERS)?;
     s.push_str("    </ssd:Elements>\n");
@@ -206,6 +227,20 @@ pub fn system_structure() -> Result<String, String> {
         ));
     }
     s.push_str("    </ssd:Connections>\n");
+    s.push_str("    <ssd:Annotations>\n");
+    s.push_str(&format!("      <ssc:Annotation type=\"{OMS_ANNOTATION_TYPE}\">\n"));
+    s.push_str("        <oms:Annotations>\n");
+    s.push_str("          <oms:SimulationInformation>\n");
+    s.push_str(&format!(
+        "            <oms:FixedStepMaster description=\"{OMS_MASTER}\" stepSize=\"{}\" absoluteTolerance=\"{}\" relativeTolerance=\"{}\"/>\n",
+        real_text(STEP_SIZE),
+        real_text(OMS_TOLERANCE),
+        real_text(OMS_TOLERANCE)
+    ));
+    s.push_str("          </oms:SimulationInformation>\n");
+    s.push_str("        </oms:Annotations>\n");
+    s.push_str("      </ssc:Annotation>\n");
+    s.push_str("    </ssd:Annotations>\n");
     s.push_str("  </ssd:System>\n");
     s.push_str(&format!(
         "  <ssd:DefaultExperiment startTime=\"{}\" stopTime=\"{}\">\n",
