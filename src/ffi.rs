@@ -1,9 +1,13 @@
 //! The `extern "C"` skin: every FMI 2.0 function, with the standard's C types. Each function
 //! only converts its arguments, catches panics, and calls the safe core in `instance.rs`.
 //!
-//! Safety, for every `unsafe` function here: the caller follows the FMI 2.0 argument rules —
-//! a component from fmi2Instantiate (or NULL), arrays of the stated length (or NULL), strings
-//! NUL-terminated. NULL is always checked; lengths cannot be.
+//! # Safety
+//! Stated once for every `unsafe` function of this module (all that take a pointer): the
+//! caller follows the FMI 2.0 argument rules — a component is NULL or what fmi2Instantiate
+//! returned and has not been freed, an FMU state is NULL or one this library made and has not
+//! been freed, arrays have the stated length (or are NULL), strings are NUL-terminated, and no
+//! two calls on one component overlap in time. NULL, a foreign tag, and every value are checked;
+//! lengths and the liveness of memory cannot be.
 #![allow(clippy::missing_safety_doc)]
 
 use crate::fmu_state::Snapshot;
@@ -16,6 +20,7 @@ use crate::status::{self, Status};
 use crate::variables::{Type, ValueReference};
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 pub type Component = *mut c_void;
 pub type FmuState = *mut c_void;
@@ -41,20 +46,40 @@ fn outcome(r: Result<Status, Status>) -> c_int {
     code(r.unwrap_or_else(|s| s))
 }
 
-/// Run `f` on the instance behind `c`, with panics caught. NULL or foreign pointers give
-/// fmi2Error (there is no logger to tell).
-fn with(c: Component, function: &'static str, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
-    // SAFETY: the importer passes what fmi2Instantiate returned (or NULL); see from_handle.
-    let Some(inst) = (unsafe { from_handle::<Instance>(c) }) else {
-        return code(Status::Error);
-    };
-    match catch_unwind(AssertUnwindSafe(|| f(inst))) {
+/// The instance behind a component handed in by the importer.
+///
+/// # Safety
+/// `c` is NULL or what fmi2Instantiate returned (see `from_handle`).
+unsafe fn instance<'a>(c: Component) -> Option<&'a mut Instance> {
+    unsafe { from_handle::<Instance>(c) }
+}
+
+/// Run `f` on the instance, with panics caught. A NULL or foreign component gives fmi2Error
+/// (there is no logger to tell).
+fn with(inst: Option<&mut Instance>, function: &'static str, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
+    let Some(inst) = inst else { return code(Status::Error) };
+    match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
         Ok(status) => status,
-        Err(_) => match unsafe { from_handle::<Instance>(c) } {
-            Some(inst) => code(inst.poison(function)),
-            None => code(Status::Error),
-        },
+        Err(_) => {
+            panic_caught();
+            // Reporting runs outside the first guard, so it gets one of its own.
+            code(catch_unwind(AssertUnwindSafe(|| inst.poison(function))).unwrap_or(Status::Error))
+        }
     }
+}
+
+/// Panics caught at the boundary since the library was loaded. A panic is a bug even when it
+/// is caught, and an instance without a logger cannot report one, so the tests read this count.
+static CAUGHT_PANICS: AtomicU64 = AtomicU64::new(0);
+
+fn panic_caught() {
+    CAUGHT_PANICS.fetch_add(1, Ordering::Relaxed);
+}
+
+/// Diagnostic export (not an FMI function): the number of panics caught at the C boundary.
+#[unsafe(no_mangle)]
+pub extern "C" fn aero_fmu_caught_panics() -> u64 {
+    CAUGHT_PANICS.load(Ordering::Relaxed)
 }
 
 /// A slice from a C array; `n == 0` needs no pointer.
@@ -104,7 +129,7 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetDebugLogging(c: Component, on: Boolean, n: usize, categories: *const *const c_char) -> c_int {
     const F: &str = "fmi2SetDebugLogging";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         let Some(ptrs) = (unsafe { slice(categories, n) }) else { return null_argument(inst, F, "categories") };
         let mut names: [&str; 16] = [""; 16];
         if ptrs.len() > names.len() {
@@ -134,11 +159,11 @@ pub unsafe extern "C" fn fmi2Instantiate(
     logging_on: Boolean,
 ) -> Component {
     let result = catch_unwind(|| {
+        // The standard gives `functions` as a required argument; without it there is no logger
+        // through which a refusal could be reported, so NULL is the only answer.
         // SAFETY: a non-NULL callbacks pointer points to the importer's struct.
-        let (callback, env) = match unsafe { functions.as_ref() } {
-            Some(f) => (f.logger, f.component_environment),
-            None => (None, std::ptr::null_mut()),
-        };
+        let Some(functions) = (unsafe { functions.as_ref() }) else { return std::ptr::null_mut() };
+        let (callback, env) = (functions.logger, functions.component_environment);
         let name = unsafe { text(instance_name) };
         let logger = Logger::new(callback, env, name.unwrap_or(""), logging_on != 0);
         let refuse = |msg: &str| {
@@ -159,12 +184,15 @@ pub unsafe extern "C" fn fmi2Instantiate(
         };
         into_handle(Box::new(Instance::new(info, interface, logger, logging_on != 0)))
     });
-    result.unwrap_or(std::ptr::null_mut())
+    result.unwrap_or_else(|_| {
+        panic_caught();
+        std::ptr::null_mut()
+    })
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeInstance(c: Component) {
-    let _ = catch_unwind(|| {
+    let freed = catch_unwind(|| {
         // SAFETY: see from_handle; a freed pointer is refused if it is used again.
         if let Some(inst) = unsafe { from_handle::<Instance>(c) }
             && inst.check("fmi2FreeInstance", allowed::ANY).is_ok()
@@ -173,34 +201,39 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: Component) {
             unsafe { free_handle::<Instance>(c) };
         }
     });
+    if freed.is_err() {
+        panic_caught();
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Initialization, termination, reset
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetupExperiment(c: Component, _tolerance_defined: Boolean, _tolerance: Real, start: Real, stop_defined: Boolean, stop: Real) -> c_int {
-    with(c, "fmi2SetupExperiment", |inst| outcome(inst.setup_experiment(start, (stop_defined != 0).then_some(stop))))
+pub unsafe extern "C" fn fmi2SetupExperiment(c: Component, tolerance_defined: Boolean, tolerance: Real, start: Real, stop_defined: Boolean, stop: Real) -> c_int {
+    with(unsafe { instance(c) }, "fmi2SetupExperiment", |inst| {
+        outcome(inst.setup_experiment((tolerance_defined != 0).then_some(tolerance), start, (stop_defined != 0).then_some(stop)))
+    })
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2EnterInitializationMode(c: Component) -> c_int {
-    with(c, "fmi2EnterInitializationMode", |inst| outcome(inst.enter_initialization()))
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Component) -> c_int {
+    with(unsafe { instance(c) }, "fmi2EnterInitializationMode", |inst| outcome(inst.enter_initialization()))
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2ExitInitializationMode(c: Component) -> c_int {
-    with(c, "fmi2ExitInitializationMode", |inst| outcome(inst.exit_initialization()))
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Component) -> c_int {
+    with(unsafe { instance(c) }, "fmi2ExitInitializationMode", |inst| outcome(inst.exit_initialization()))
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2Terminate(c: Component) -> c_int {
-    with(c, "fmi2Terminate", |inst| outcome(inst.terminate()))
+pub unsafe extern "C" fn fmi2Terminate(c: Component) -> c_int {
+    with(unsafe { instance(c) }, "fmi2Terminate", |inst| outcome(inst.terminate()))
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2Reset(c: Component) -> c_int {
-    with(c, "fmi2Reset", |inst| outcome(inst.reset()))
+pub unsafe extern "C" fn fmi2Reset(c: Component) -> c_int {
+    with(unsafe { instance(c) }, "fmi2Reset", |inst| outcome(inst.reset()))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -208,7 +241,7 @@ pub extern "C" fn fmi2Reset(c: Component) -> c_int {
 
 /// Shared by the typed getters: the arrays as slices, each value converted to the C type.
 unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, out: *mut T, conv: fn(f64) -> T) -> c_int {
-    with(c, function, |inst| {
+    with(unsafe { instance(c) }, function, |inst| {
         let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
         let Some(out) = (unsafe { slice_mut(out, n) }) else { return null_argument(inst, function, "value") };
         outcome(inst.get(function, ty, vrs, |i, x| out[i] = conv(x)))
@@ -217,7 +250,7 @@ unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *con
 
 /// Shared by the typed setters.
 unsafe fn set_values<T: Copy>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, values: *const T, conv: fn(T) -> f64) -> c_int {
-    with(c, function, |inst| {
+    with(unsafe { instance(c) }, function, |inst| {
         let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
         let Some(values) = (unsafe { slice(values, n) }) else { return null_argument(inst, function, "value") };
         outcome(inst.set(function, ty, vrs, |i| conv(values[i])))
@@ -245,8 +278,8 @@ pub unsafe extern "C" fn fmi2SetBoolean(c: Component, vr: *const ValueReference,
 }
 
 /// The models have no Integer or String variables: any value reference is unknown.
-fn no_variables_of_type(c: Component, function: &'static str, vr: *const ValueReference, n: usize, mask: u32) -> c_int {
-    with(c, function, |inst| {
+unsafe fn no_variables_of_type(c: Component, function: &'static str, vr: *const ValueReference, n: usize, mask: u32) -> c_int {
+    with(unsafe { instance(c) }, function, |inst| {
         if let Err(s) = inst.check(function, mask) {
             return code(s);
         }
@@ -259,30 +292,30 @@ fn no_variables_of_type(c: Component, function: &'static str, vr: *const ValueRe
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetInteger(c: Component, vr: *const ValueReference, n: usize, _value: *mut Integer) -> c_int {
-    no_variables_of_type(c, "fmi2GetInteger", vr, n, allowed::GET)
+pub unsafe extern "C" fn fmi2GetInteger(c: Component, vr: *const ValueReference, n: usize, _value: *mut Integer) -> c_int {
+    unsafe { no_variables_of_type(c, "fmi2GetInteger", vr, n, allowed::GET) }
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetString(c: Component, vr: *const ValueReference, n: usize, _value: *mut *const c_char) -> c_int {
-    no_variables_of_type(c, "fmi2GetString", vr, n, allowed::GET)
+pub unsafe extern "C" fn fmi2GetString(c: Component, vr: *const ValueReference, n: usize, _value: *mut *const c_char) -> c_int {
+    unsafe { no_variables_of_type(c, "fmi2GetString", vr, n, allowed::GET) }
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetInteger(c: Component, vr: *const ValueReference, n: usize, _value: *const Integer) -> c_int {
-    no_variables_of_type(c, "fmi2SetInteger", vr, n, allowed::SET)
+pub unsafe extern "C" fn fmi2SetInteger(c: Component, vr: *const ValueReference, n: usize, _value: *const Integer) -> c_int {
+    unsafe { no_variables_of_type(c, "fmi2SetInteger", vr, n, allowed::SET) }
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetString(c: Component, vr: *const ValueReference, n: usize, _value: *const *const c_char) -> c_int {
-    no_variables_of_type(c, "fmi2SetString", vr, n, allowed::SET)
+pub unsafe extern "C" fn fmi2SetString(c: Component, vr: *const ValueReference, n: usize, _value: *const *const c_char) -> c_int {
+    unsafe { no_variables_of_type(c, "fmi2SetString", vr, n, allowed::SET) }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Functions whose capability flag is false: exported, so loaders find them, and refused.
 
-fn not_provided(c: Component, function: &'static str, what: &str) -> c_int {
-    with(c, function, |inst| code(inst.fail(function, Status::Error, &format!("not provided: {what}"))))
+unsafe fn not_provided(c: Component, function: &'static str, what: &str) -> c_int {
+    with(unsafe { instance(c) }, function, |inst| code(inst.fail(function, Status::Error, &format!("not provided: {what}"))))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -291,7 +324,7 @@ fn not_provided(c: Component, function: &'static str, what: &str) -> c_int {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> c_int {
     const F: &str = "fmi2GetFMUstate";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         if state.is_null() {
             return null_argument(inst, F, "FMUstate");
         }
@@ -317,7 +350,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> 
 }
 
 /// The snapshot behind an FMUstate handed in by the importer.
-fn snapshot<'a>(inst: &Instance, function: &str, state: FmuState) -> Result<&'a mut Snapshot, c_int> {
+unsafe fn snapshot<'a>(inst: &Instance, function: &str, state: FmuState) -> Result<&'a mut Snapshot, c_int> {
     if state.is_null() {
         return Err(null_argument(inst, function, "FMUstate"));
     }
@@ -326,9 +359,9 @@ fn snapshot<'a>(inst: &Instance, function: &str, state: FmuState) -> Result<&'a 
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> c_int {
+pub unsafe extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> c_int {
     const F: &str = "fmi2SetFMUstate";
-    with(c, F, |inst| match snapshot(inst, F, state) {
+    with(unsafe { instance(c) }, F, |inst| match unsafe { snapshot(inst, F, state) } {
         Ok(snap) => outcome(inst.restore_state(F, snap)),
         Err(s) => s,
     })
@@ -337,12 +370,12 @@ pub extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> c_int {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) -> c_int {
     const F: &str = "fmi2FreeFMUstate";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         // Freeing nothing is a no-op.
         if state.is_null() || unsafe { (*state).is_null() } {
             return code(Status::Ok);
         }
-        match snapshot(inst, F, unsafe { *state }) {
+        match unsafe { snapshot(inst, F, *state) } {
             Ok(_) => {
                 unsafe {
                     free_handle::<Snapshot>(*state);
@@ -358,11 +391,11 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) ->
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Component, state: FmuState, size: *mut usize) -> c_int {
     const F: &str = "fmi2SerializedFMUstateSize";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         if size.is_null() {
             return null_argument(inst, F, "size");
         }
-        match snapshot(inst, F, state) {
+        match unsafe { snapshot(inst, F, state) } {
             Ok(snap) => {
                 unsafe { *size = snap.to_bytes().len() };
                 code(Status::Ok)
@@ -375,8 +408,8 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Component, state: FmuStat
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Component, state: FmuState, bytes: *mut c_char, size: usize) -> c_int {
     const F: &str = "fmi2SerializeFMUstate";
-    with(c, F, |inst| {
-        let snap = match snapshot(inst, F, state) {
+    with(unsafe { instance(c) }, F, |inst| {
+        let snap = match unsafe { snapshot(inst, F, state) } {
             Ok(s) => s,
             Err(s) => return s,
         };
@@ -393,7 +426,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Component, state: FmuState, by
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, bytes: *const c_char, size: usize, state: *mut FmuState) -> c_int {
     const F: &str = "fmi2DeSerializeFMUstate";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         if state.is_null() {
             return null_argument(inst, F, "FMUstate");
         }
@@ -424,7 +457,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, bytes: *const c_c
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Component, unknown: *const ValueReference, nu: usize, known: *const ValueReference, nk: usize, dv_known: *const Real, dv_unknown: *mut Real) -> c_int {
     const F: &str = "fmi2GetDirectionalDerivative";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         let (Some(u), Some(k), Some(dk), Some(out)) = (unsafe { slice(unknown, nu) }, unsafe { slice(known, nk) }, unsafe { slice(dv_known, nk) }, unsafe { slice_mut(dv_unknown, nu) }) else {
             return null_argument(inst, F, "an array argument");
         };
@@ -433,40 +466,40 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Component, unknown: *co
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetRealInputDerivatives(c: Component, _vr: *const ValueReference, _n: usize, _order: *const Integer, _value: *const Real) -> c_int {
-    not_provided(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false")
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: Component, _vr: *const ValueReference, _n: usize, _order: *const Integer, _value: *const Real) -> c_int {
+    unsafe { not_provided(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false") }
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetRealOutputDerivatives(c: Component, _vr: *const ValueReference, _n: usize, _order: *const Integer, _value: *mut Real) -> c_int {
-    not_provided(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0")
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: Component, _vr: *const ValueReference, _n: usize, _order: *const Integer, _value: *mut Real) -> c_int {
+    unsafe { not_provided(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0") }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Co-Simulation
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2DoStep(c: Component, t: Real, h: Real, _no_set_prior: Boolean) -> c_int {
-    with(c, "fmi2DoStep", |inst| outcome(inst.do_step(t, h)))
+pub unsafe extern "C" fn fmi2DoStep(c: Component, t: Real, h: Real, _no_set_prior: Boolean) -> c_int {
+    with(unsafe { instance(c) }, "fmi2DoStep", |inst| outcome(inst.do_step(t, h)))
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2CancelStep(c: Component) -> c_int {
-    with(c, "fmi2CancelStep", |inst| match inst.check("fmi2CancelStep", allowed::NEVER) {
+pub unsafe extern "C" fn fmi2CancelStep(c: Component) -> c_int {
+    with(unsafe { instance(c) }, "fmi2CancelStep", |inst| match inst.check("fmi2CancelStep", allowed::NEVER) {
         Err(s) => code(s),
         Ok(()) => code(Status::Ok),
     })
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetStatus(c: Component, kind: c_int, _value: *mut c_int) -> c_int {
-    with(c, "fmi2GetStatus", |inst| code(inst.other_status("fmi2GetStatus", kind)))
+pub unsafe extern "C" fn fmi2GetStatus(c: Component, kind: c_int, _value: *mut c_int) -> c_int {
+    with(unsafe { instance(c) }, "fmi2GetStatus", |inst| code(inst.other_status("fmi2GetStatus", kind)))
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mut Real) -> c_int {
     const F: &str = "fmi2GetRealStatus";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         if value.is_null() {
             return null_argument(inst, F, "value");
         }
@@ -481,14 +514,14 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mu
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetIntegerStatus(c: Component, kind: c_int, _value: *mut Integer) -> c_int {
-    with(c, "fmi2GetIntegerStatus", |inst| code(inst.other_status("fmi2GetIntegerStatus", kind)))
+pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Component, kind: c_int, _value: *mut Integer) -> c_int {
+    with(unsafe { instance(c) }, "fmi2GetIntegerStatus", |inst| code(inst.other_status("fmi2GetIntegerStatus", kind)))
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, value: *mut Boolean) -> c_int {
     const F: &str = "fmi2GetBooleanStatus";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         if value.is_null() {
             return null_argument(inst, F, "value");
         }
@@ -503,8 +536,8 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Component, kind: c_int, value: 
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetStringStatus(c: Component, kind: c_int, _value: *mut *const c_char) -> c_int {
-    with(c, "fmi2GetStringStatus", |inst| code(inst.other_status("fmi2GetStringStatus", kind)))
+pub unsafe extern "C" fn fmi2GetStringStatus(c: Component, kind: c_int, _value: *mut *const c_char) -> c_int {
+    with(unsafe { instance(c) }, "fmi2GetStringStatus", |inst| code(inst.other_status("fmi2GetStringStatus", kind)))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -522,14 +555,14 @@ pub struct EventInfo {
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2EnterEventMode(c: Component) -> c_int {
-    with(c, "fmi2EnterEventMode", |inst| outcome(inst.enter_event_mode()))
+pub unsafe extern "C" fn fmi2EnterEventMode(c: Component) -> c_int {
+    with(unsafe { instance(c) }, "fmi2EnterEventMode", |inst| outcome(inst.enter_event_mode()))
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Component, info: *mut EventInfo) -> c_int {
     const F: &str = "fmi2NewDiscreteStates";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         // SAFETY: a non-NULL pointer is the importer's fmi2EventInfo.
         let Some(info) = (unsafe { info.as_mut() }) else { return null_argument(inst, F, "fmi2EventInfo") };
         let (update, status) = match inst.new_discrete_states() {
@@ -549,14 +582,14 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Component, info: *mut EventInf
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2EnterContinuousTimeMode(c: Component) -> c_int {
-    with(c, "fmi2EnterContinuousTimeMode", |inst| outcome(inst.enter_continuous_time_mode()))
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Component) -> c_int {
+    with(unsafe { instance(c) }, "fmi2EnterContinuousTimeMode", |inst| outcome(inst.enter_continuous_time_mode()))
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: Component, _no_set_prior: Boolean, enter_event_mode: *mut Boolean, terminate: *mut Boolean) -> c_int {
     const F: &str = "fmi2CompletedIntegratorStep";
-    with(c, F, |inst| {
+    with(unsafe { instance(c) }, F, |inst| {
         if enter_event_mode.is_null() || terminate.is_null() {
             return null_argument(inst, F, "enterEventMode or terminateSimulation");
         }
@@ -573,14 +606,14 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: Component, _no_set_prior
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetTime(c: Component, time: Real) -> c_int {
-    with(c, "fmi2SetTime", |inst| outcome(inst.set_time(time)))
+pub unsafe extern "C" fn fmi2SetTime(c: Component, time: Real) -> c_int {
+    with(unsafe { instance(c) }, "fmi2SetTime", |inst| outcome(inst.set_time(time)))
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetContinuousStates(c: Component, x: *const Real, nx: usize) -> c_int {
     const F: &str = "fmi2SetContinuousStates";
-    with(c, F, |inst| match unsafe { slice(x, nx) } {
+    with(unsafe { instance(c) }, F, |inst| match unsafe { slice(x, nx) } {
         Some(x) => outcome(inst.set_continuous_states(x)),
         None => null_argument(inst, F, "x"),
     })
@@ -588,7 +621,7 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(c: Component, x: *const Real, n
 
 /// The ME functions that fill an array of the instance's size.
 unsafe fn fill(c: Component, function: &'static str, p: *mut Real, n: usize, f: fn(&mut Instance, &mut [f64]) -> Result<Status, Status>) -> c_int {
-    with(c, function, |inst| match unsafe { slice_mut(p, n) } {
+    with(unsafe { instance(c) }, function, |inst| match unsafe { slice_mut(p, n) } {
         Some(out) => outcome(f(inst, out)),
         None => null_argument(inst, function, "the array"),
     })

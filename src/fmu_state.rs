@@ -25,11 +25,9 @@ pub struct Snapshot {
     pub hidden: Vec<f64>,
 }
 
-impl Tagged for Snapshot {
+// SAFETY: #[repr(C)] with the u64 tag first.
+unsafe impl Tagged for Snapshot {
     const TAG: u64 = 0x534E_4150_5348_4F54; // "SNAPSHOT"
-    fn tag_mut(&mut self) -> &mut u64 {
-        &mut self.tag
-    }
 }
 
 impl Snapshot {
@@ -116,8 +114,10 @@ impl Snapshot {
         if !r.0.is_empty() || stop_defined > 1 {
             return Err("malformed payload".into());
         }
-        if !time.is_finite() || values.iter().any(|v| !v.is_finite()) {
-            return Err("non-finite time or value".into());
+        // Values may be non-finite: an output overflows for absurd (finite) inputs, and a state
+        // saved then must come back as it was. Corruption is the checksum's business.
+        if !time.is_finite() {
+            return Err("non-finite time".into());
         }
         Ok(Snapshot { tag: Self::TAG, guid, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), values, hidden })
     }

@@ -5,11 +5,14 @@
 
 use core::ffi::c_void;
 
-/// An object with a tag field at a fixed place (`#[repr(C)]`, first field).
-pub trait Tagged {
+/// An object whose first field is its tag.
+///
+/// # Safety
+/// The implementing type is `#[repr(C)]` with a `u64` tag as its first field, so that the tag
+/// can be read through a raw pointer before any reference to the object exists.
+pub unsafe trait Tagged {
     /// The value of the tag while the object is alive.
     const TAG: u64;
-    fn tag_mut(&mut self) -> &mut u64;
 }
 
 /// Box `object` and hand it out.
@@ -17,24 +20,38 @@ pub fn into_handle<T: Tagged>(object: Box<T>) -> *mut c_void {
     Box::into_raw(object) as *mut c_void
 }
 
+/// The object behind `ptr`, if `ptr` is non-NULL, aligned and carries `T`'s tag.
+///
 /// # Safety
-/// `ptr` must be NULL or a pointer made by `into_handle::<T>` that has not been freed.
+/// `ptr` must be NULL or point to at least 8 readable bytes: in practice, a pointer made by
+/// `into_handle::<T>` (freed pointers are refused while the allocator leaves the tag cleared,
+/// which is the best an FMU can do). No other reference to the object may be alive.
 pub unsafe fn from_handle<'a, T: Tagged>(ptr: *mut c_void) -> Option<&'a mut T> {
     let object = ptr as *mut T;
     if object.is_null() || !object.is_aligned() {
         return None;
     }
-    // SAFETY: per the contract above.
-    let object = unsafe { &mut *object };
-    (*object.tag_mut() == T::TAG).then_some(object)
+    // SAFETY: per the contract, 8 bytes are readable; T's first field is the u64 tag (Tagged),
+    // and a raw read makes no claim about the rest of the object yet.
+    let tag = unsafe { (object as *const u64).read() };
+    if tag != T::TAG {
+        return None;
+    }
+    // SAFETY: the tag says this is a live T made by into_handle; no other reference exists.
+    Some(unsafe { &mut *object })
 }
 
 /// Clear the tag and free the object.
 ///
 /// # Safety
-/// `ptr` must have come from `into_handle::<T>` and passed `from_handle`.
+/// `ptr` must have come from `into_handle::<T>`, passed `from_handle`, and no reference to the
+/// object may outlive this call.
 pub unsafe fn free_handle<T: Tagged>(ptr: *mut c_void) {
-    // SAFETY: per the contract above.
-    let mut object = unsafe { Box::from_raw(ptr as *mut T) };
-    *object.tag_mut() = 0;
+    let raw = ptr as *mut T;
+    // SAFETY: per the contract above. The tag is cleared first, so that a later use of the
+    // dangling pointer is refused as long as the allocator has not reused the memory.
+    unsafe {
+        (raw as *mut u64).write(0);
+        drop(Box::from_raw(raw));
+    }
 }

@@ -102,11 +102,9 @@ pub struct Instance {
 
 type Outcome = Result<Status, Status>;
 
-impl Tagged for Instance {
+// SAFETY: #[repr(C)] with the u64 tag first.
+unsafe impl Tagged for Instance {
     const TAG: u64 = 0x4145_524F_464D_5532; // "AEROFMU2"
-    fn tag_mut(&mut self) -> &mut u64 {
-        &mut self.tag
-    }
 }
 
 impl Instance {
@@ -236,16 +234,23 @@ impl Instance {
         Ok(Status::Ok)
     }
 
-    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Outcome {
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Outcome {
         const F: &str = "fmi2SetupExperiment";
         self.check(F, allowed::SETUP)?;
+        // The tolerance is only a hint (the plant has its own `solver_tolerance`), but a defined
+        // one that no solver could use is the importer's error, not something to pass over.
+        if let Some(tol) = tolerance
+            && !(tol > 0.0 && tol.is_finite())
+        {
+            return Err(self.fail(F, Status::Error, &format!("tolerance = {tol} must be positive and finite")));
+        }
         if !start.is_finite() {
             return Err(self.fail(F, Status::Error, &format!("startTime = {start} is not finite")));
         }
         if let Some(stop) = stop
-            && !(stop >= start)
+            && !(stop >= start && stop.is_finite())
         {
-            return Err(self.fail(F, Status::Error, &format!("stopTime = {stop} is before startTime = {start}")));
+            return Err(self.fail(F, Status::Error, &format!("stopTime = {stop} must be finite and not before startTime = {start}")));
         }
         self.time = start;
         self.stop_time = stop;
@@ -283,6 +288,15 @@ impl Instance {
         if !(h > 0.0 && h.is_finite()) {
             return Err(self.fail(F, Status::Error, &format!("communicationStepSize = {h} must be positive and finite")));
         }
+        // Checked before the slack below, which an infinite t would make infinite too.
+        if !t.is_finite() {
+            return Err(self.fail(F, Status::Error, &format!("currentCommunicationPoint = {t} is not finite")));
+        }
+        let end = t + h;
+        if !(end.is_finite() && end > t) {
+            return Err(self.fail(F, Status::Error, &format!(
+                "currentCommunicationPoint + communicationStepSize = {t} + {h} = {end}: the step would not advance time")));
+        }
         // Communication points accumulate rounding in the master; accept that, not more.
         let slack = 1e-9 * t.abs().max(h).max(1.0);
         if !((t - self.time).abs() <= slack) {
@@ -290,14 +304,14 @@ impl Instance {
                 "currentCommunicationPoint = {t} does not match the instance's time {}", self.time)));
         }
         if let Some(stop) = self.stop_time
-            && t + h > stop + slack
+            && end > stop + slack
         {
-            return Err(self.fail(F, Status::Error, &format!("step to {} goes past the stop time {stop}", t + h)));
+            return Err(self.fail(F, Status::Error, &format!("step to {end} goes past the stop time {stop}")));
         }
         self.refresh();
         match self.model.do_step(t, h) {
             Ok(()) => {
-                self.time = t + h;
+                self.time = end;
                 self.outputs_dirty = true;
                 Ok(Status::Ok)
             }

@@ -55,8 +55,9 @@ fn instantiate_refuses_bad_arguments_and_logs_why() {
         assert!((fmi.instantiate)(name, 7, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null(), "7 is no fmi2Type");
         assert!((fmi.instantiate)(name, -1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
         assert!((fmi.instantiate)(std::ptr::null(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
-        // NULL callbacks and a resource location with %20 are fine: nothing of them is needed.
-        let c = (fmi.instantiate)(name, 1, guid.as_ptr(), c"file:///tmp/a%20b/resources".as_ptr(), std::ptr::null(), 0, 0);
+        // A resource location with %20 is fine: nothing of it is needed (NULL callbacks are
+        // refused: tests/hostile_arguments.rs).
+        let c = (fmi.instantiate)(name, 1, guid.as_ptr(), c"file:///tmp/a%20b/resources".as_ptr(), &cb, 0, 0);
         assert!(!c.is_null());
         (fmi.free)(c);
     }

@@ -18,17 +18,6 @@ struct Me {
     directional: unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int,
 }
 
-#[repr(C)]
-#[derive(Default, Debug)]
-struct EventInfo {
-    new_discrete_states_needed: c_int,
-    terminate_simulation: c_int,
-    nominals_changed: c_int,
-    values_changed: c_int,
-    next_event_time_defined: c_int,
-    next_event_time: f64,
-}
-
 impl Me {
     fn load(lib: &Library) -> Me {
         unsafe {

@@ -27,12 +27,16 @@ static GLOBAL: Counting = Counting;
 
 fn instantiate(info: &aero_fmu::model::ModelInfo) -> Component {
     let g = CString::new(guid(info)).unwrap();
-    let c = unsafe { fmi2Instantiate(c"x".as_ptr(), 1, g.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0) };
-    assert!(!c.is_null());
-    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
-    assert_eq!(fmi2EnterInitializationMode(c), 0);
-    assert_eq!(fmi2ExitInitializationMode(c), 0);
-    c
+    // No logger: the struct is required, its logger is not.
+    let functions = CallbackFunctions { logger: None, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() };
+    unsafe {
+        let c = fmi2Instantiate(c"x".as_ptr(), 1, g.as_ptr(), std::ptr::null(), &functions, 0, 0);
+        assert!(!c.is_null());
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), 0);
+        assert_eq!(fmi2EnterInitializationMode(c), 0);
+        assert_eq!(fmi2ExitInitializationMode(c), 0);
+        c
+    }
 }
 
 #[test]
@@ -55,9 +59,9 @@ fn closed_loop_steps_do_not_allocate() {
             assert_eq!(fmi2GetReal(ctrl, ctrl_out.as_ptr(), 2, u.as_mut_ptr()), 0);
             assert_eq!(fmi2SetReal(plant, plant_in.as_ptr(), 2, u.as_ptr()), 0);
             assert_eq!(fmi2GetBoolean(ctrl, &controller::EXTERNAL_REFERENCE, 1, flag.as_mut_ptr()), 0);
+            assert_eq!(fmi2DoStep(plant, t, h, 1), 0);
+            assert_eq!(fmi2DoStep(ctrl, t, h, 1), 0);
         }
-        assert_eq!(fmi2DoStep(plant, t, h, 1), 0);
-        assert_eq!(fmi2DoStep(ctrl, t, h, 1), 0);
     }
     let during = ALLOCATIONS.load(Ordering::SeqCst) - before;
     assert_eq!(during, 0, "{during} heap allocations on the step path");

@@ -3,20 +3,31 @@
 //! pointers, unknown value references, NaN/Inf, absurd times and step sizes, invalid enums,
 //! garbage state bytes). Every result must be a valid fmi2Status; the process must survive.
 //!
+//! Each call is held against the driver's shadow of the standard's state machine
+//! (tests/common/states.rs): a call the standard forbids must return fmi2Error; one it allows
+//! must not be refused for its state; a saved state must restore on an instance of the same
+//! model and interface. Panics are counted by the library itself (`aero_fmu_caught_panics`),
+//! so that they are seen in instances without a logger too.
+//!
 //! AERO_FMU_RANDOM_CASES sets the number of sequences (default 200 of 600 calls: 120 000 calls).
 
 mod common;
+use common::states::*;
 use common::*;
 use proptest::prelude::*;
+use std::collections::BTreeMap;
 use std::ffi::{c_char, c_int, c_void};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 const CALLS_PER_CASE: usize = 600;
-static CALLS: AtomicUsize = AtomicUsize::new(0);
+
+/// How often each function returned each status, over all sequences: the driver must have
+/// reached the interesting states, not only been refused.
+static OUTCOMES: Mutex<BTreeMap<(&'static str, c_int), usize>> = Mutex::new(BTreeMap::new());
 
 #[derive(Clone, Debug)]
 enum Op {
-    Instantiate { model: u8, fmu_type: c_int, with_logger: bool, null_name: bool },
+    Instantiate { model: u8, fmu_type: c_int, logger: u8, null_name: bool },
     Free(usize),
     Setup(usize, f64, bool, f64),
     EnterInit(usize),
@@ -51,15 +62,17 @@ fn real() -> impl Strategy<Value = f64> {
     ]
 }
 
+/// Mostly the low value references both models use for inputs and states, so that sequences
+/// reach steps with hostile inputs, not only unknown-reference refusals.
 fn vr() -> impl Strategy<Value = u32> {
-    prop_oneof![8 => 0..100u32, 1 => Just(u32::MAX), 1 => 100..100_000u32]
+    prop_oneof![6 => 0..6u32, 6 => 0..100u32, 1 => Just(u32::MAX), 1 => 100..100_000u32]
 }
 
 fn op() -> impl Strategy<Value = Op> {
     let slot = 0..6usize;
     prop_oneof![
-        2 => (0..3u8, prop_oneof![6 => Just(1), 1 => Just(0), 1 => -3..10], any::<bool>(), prop::bool::weighted(0.05))
-            .prop_map(|(model, fmu_type, with_logger, null_name)| Op::Instantiate { model, fmu_type, with_logger, null_name }),
+        2 => (0..3u8, prop_oneof![4 => Just(CS), 3 => Just(ME), 1 => -3..10], 0..5u8, prop::bool::weighted(0.05))
+            .prop_map(|(model, fmu_type, logger, null_name)| Op::Instantiate { model, fmu_type, logger, null_name }),
         1 => slot.clone().prop_map(Op::Free),
         2 => (slot.clone(), real(), any::<bool>(), real()).prop_map(|(s, a, d, b)| Op::Setup(s, a, d, b)),
         3 => slot.clone().prop_map(Op::EnterInit),
@@ -85,17 +98,46 @@ fn op() -> impl Strategy<Value = Op> {
     ]
 }
 
+/// The driver's own model of an instance: its interface, the state the standard's state
+/// machine puts it in after the calls so far, and where its messages go (None: no logger).
+#[derive(Clone, Copy, Debug)]
+struct Shadow {
+    model: u8,
+    interface: c_int,
+    state: S,
+    env: Option<usize>,
+    /// Error messages reach the logger (fmi2SetDebugLogging can switch logStatusError off).
+    errors_logged: bool,
+}
+
+/// A saved FMU state as the driver knows it: whose model and interface, in which state.
+#[derive(Clone, Copy, Debug)]
+struct SavedState {
+    owner: Component,
+    model: u8,
+    interface: c_int,
+    state: S,
+}
+
 /// The importer's side of one random session: live instances and the states they saved.
 struct Session<'a> {
     fmi: &'a Fmi,
     slots: [Component; 6],
+    shadows: [Option<Shadow>; 6],
     states: [*mut c_void; 6],
-    state_owner: [Component; 6],
+    saved: [Option<SavedState>; 6],
+    next_env: usize,
+    /// The library's own count of panics caught at its boundary.
+    caught_panics: extern "C" fn() -> u64,
 }
 
-fn check(status: c_int) {
-    CALLS.fetch_add(1, Ordering::Relaxed);
-    assert!((0..=4).contains(&status), "invalid fmi2Status {status}");
+fn record(function: &'static str, status: c_int) {
+    assert!((0..=4).contains(&status), "{function}: invalid fmi2Status {status}");
+    *OUTCOMES.lock().unwrap().entry((function, status)).or_default() += 1;
+}
+
+fn count_messages(env: usize) -> usize {
+    LOG.lock().unwrap().iter().filter(|m| m.0 == env).count()
 }
 
 impl Session<'_> {
@@ -103,25 +145,86 @@ impl Session<'_> {
         self.slots[s % 6]
     }
 
+    /// Call `function` on slot `s` and hold the outcome against the state machine: a call the
+    /// standard forbids in the shadow state (or for the instance's interface) must return
+    /// fmi2Error and say why; an allowed one must not be refused for its state. A NULL
+    /// component always gives fmi2Error. Returns the status for the caller's transitions.
+    fn call(&mut self, s: usize, function: &'static str, f: impl FnOnce(Component) -> c_int) -> c_int {
+        let c = self.c(s);
+        let shadow = self.shadows[s % 6];
+        let before = shadow.and_then(|sh| sh.env).map(count_messages);
+        let panics = (self.caught_panics)();
+        let status = f(c);
+        record(function, status);
+        assert_eq!((self.caught_panics)(), panics, "{function} panicked inside the library ({shadow:?})");
+        let Some(sh) = shadow else {
+            assert_eq!(status, ERROR, "{function} on a NULL component");
+            return status;
+        };
+        let new: Vec<String> = match (sh.env, before) {
+            (Some(env), Some(n)) => messages(env).into_iter().skip(n).map(|m| m.2).collect(),
+            _ => Vec::new(),
+        };
+        let refused_for_state = new.iter().any(|m| m.starts_with(function) && m.contains("not allowed in state"));
+        // A hostile argument (NULL array, say) may be reported before the state: any message
+        // naming the function will do here; tests/state_machine.rs checks the state messages.
+        let said = sh.env.is_none() || !sh.errors_logged || new.iter().any(|m| m.starts_with(function));
+        match expect(sh.interface, function, sh.state) {
+            Expect::Works => assert!(!refused_for_state, "{function} in {:?} refused: {new:?}", sh.state),
+            Expect::WrongState => {
+                assert_eq!(status, ERROR, "{function} in {:?} must be refused ({sh:?})", sh.state);
+                assert!(said, "{function} in {:?}: {new:?}", sh.state);
+            }
+            Expect::WrongInterface => {
+                assert_eq!(status, ERROR, "{function} on a {} instance must be refused", sh.interface);
+                assert!(said, "{function}: {new:?}");
+            }
+        }
+        status
+    }
+
+    /// The shadow state becomes `to` if the call returned `when`.
+    fn moves(&mut self, s: usize, status: c_int, when: c_int, to: S) {
+        if status == when
+            && let Some(sh) = self.shadows[s % 6].as_mut()
+        {
+            sh.state = to;
+        }
+    }
+
+    fn running_state(&self, s: usize) -> S {
+        match self.shadows[s % 6] {
+            Some(Shadow { interface: ME, .. }) => EventMode,
+            _ => StepComplete,
+        }
+    }
+
     fn apply(&mut self, op: &Op) {
         let f = self.fmi;
         let lib = &f.lib;
         unsafe {
             match op {
-                Op::Instantiate { model, fmu_type, with_logger, null_name } => {
+                Op::Instantiate { model, fmu_type, logger, null_name } => {
                     let ids = ["Helicopter2DOF", "QuantizedAdaptiveController"];
                     let guid = match *model {
                         2 => std::ffi::CString::new("{00000000-bad-guid}").unwrap(),
                         m => std::ffi::CString::new(aero_fmu::model_description::guid(aero_fmu::models::by_identifier(ids[m as usize]).unwrap())).unwrap(),
                     };
-                    let cb = Callbacks { logger: Some(record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: std::ptr::null_mut() };
-                    let cbp = if *with_logger { &cb as *const Callbacks } else { std::ptr::null() };
+                    // 0: no callback struct (must be refused), 1: a struct without a logger,
+                    // otherwise the recording logger with an environment of this instance's own.
+                    self.next_env += 1;
+                    let env = (*logger >= 2).then_some(self.next_env);
+                    let cb = Callbacks { logger: env.map(|_| record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: env.unwrap_or(0) as *mut c_void };
+                    let cbp = if *logger == 0 { std::ptr::null() } else { &cb as *const Callbacks };
                     let name = if *null_name { std::ptr::null() } else { c"random".as_ptr() };
                     let c = (f.instantiate)(name, *fmu_type, guid.as_ptr(), std::ptr::null(), cbp, 0, 0);
-                    CALLS.fetch_add(1, Ordering::Relaxed);
+                    let valid = *model < 2 && (*fmu_type == CS || *fmu_type == ME) && *logger != 0 && !*null_name;
+                    assert_eq!(!c.is_null(), valid, "fmi2Instantiate(model {model}, type {fmu_type}, logger {logger}, null name {null_name})");
+                    record("fmi2Instantiate", if c.is_null() { ERROR } else { OK });
                     if !c.is_null() {
                         if let Some(i) = self.slots.iter().position(|s| s.is_null()) {
                             self.slots[i] = c;
+                            self.shadows[i] = Some(Shadow { model: *model, interface: *fmu_type, state: Instantiated, env, errors_logged: true });
                         } else {
                             (f.free)(c);
                         }
@@ -131,78 +234,118 @@ impl Session<'_> {
                     let c = self.c(*s);
                     self.drop_states_of(c);
                     (f.free)(c);
-                    CALLS.fetch_add(1, Ordering::Relaxed);
+                    record("fmi2FreeInstance", OK);
                     self.slots[s % 6] = std::ptr::null_mut();
+                    self.shadows[s % 6] = None;
                 }
-                Op::Setup(s, start, defined, stop) => check((f.setup)(self.c(*s), 1, 1e-6, *start, *defined as c_int, *stop)),
-                Op::EnterInit(s) => check((f.enter_init)(self.c(*s))),
-                Op::ExitInit(s) => check((f.exit_init)(self.c(*s))),
-                Op::Terminate(s) => check((f.terminate)(self.c(*s))),
-                Op::Reset(s) => check((f.reset)(self.c(*s))),
+                Op::Setup(s, start, defined, stop) => {
+                    self.call(*s, "fmi2SetupExperiment", |c| (f.setup)(c, 1, 1e-6, *start, *defined as c_int, *stop));
+                }
+                Op::EnterInit(s) => {
+                    let r = self.call(*s, "fmi2EnterInitializationMode", |c| (f.enter_init)(c));
+                    self.moves(*s, r, OK, InitializationMode);
+                }
+                Op::ExitInit(s) => {
+                    let r = self.call(*s, "fmi2ExitInitializationMode", |c| (f.exit_init)(c));
+                    let to = self.running_state(*s);
+                    self.moves(*s, r, OK, to);
+                }
+                Op::Terminate(s) => {
+                    let r = self.call(*s, "fmi2Terminate", |c| (f.terminate)(c));
+                    self.moves(*s, r, OK, Terminated);
+                }
+                Op::Reset(s) => {
+                    let r = self.call(*s, "fmi2Reset", |c| (f.reset)(c));
+                    self.moves(*s, r, OK, Instantiated);
+                    if r == OK
+                        && let Some(sh) = self.shadows[s % 6].as_mut()
+                    {
+                        sh.errors_logged = true;
+                    }
+                }
                 Op::SetReal(s, vrs, xs, null) => {
                     let p = if *null { std::ptr::null() } else { xs.as_ptr() };
-                    check((f.set_real)(self.c(*s), vrs.as_ptr(), vrs.len(), p));
+                    self.call(*s, "fmi2SetReal", |c| (f.set_real)(c, vrs.as_ptr(), vrs.len(), p));
                 }
                 Op::GetReal(s, vrs, null) => {
                     let mut out = vec![0.0; vrs.len()];
                     let p = if *null { std::ptr::null_mut() } else { out.as_mut_ptr() };
-                    let r = (f.get_real)(self.c(*s), vrs.as_ptr(), vrs.len(), p);
-                    check(r);
+                    let r = self.call(*s, "fmi2GetReal", |c| (f.get_real)(c, vrs.as_ptr(), vrs.len(), p));
                     assert!(r != OK || out.iter().all(|x| x.is_finite()), "fmi2OK with a non-finite value");
                 }
-                Op::SetBoolean(s, vrs, xs) => check((f.set_boolean)(self.c(*s), vrs.as_ptr(), vrs.len(), xs.as_ptr())),
+                Op::SetBoolean(s, vrs, xs) => {
+                    self.call(*s, "fmi2SetBoolean", |c| (f.set_boolean)(c, vrs.as_ptr(), vrs.len(), xs.as_ptr()));
+                }
                 Op::GetBoolean(s, vrs) => {
                     let mut out = vec![0; vrs.len()];
-                    check((f.get_boolean)(self.c(*s), vrs.as_ptr(), vrs.len(), out.as_mut_ptr()));
+                    let r = self.call(*s, "fmi2GetBoolean", |c| (f.get_boolean)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()));
+                    assert!(r != OK || out.iter().all(|&b| b == 0 || b == 1), "fmi2OK with a Boolean that is neither 0 nor 1: {out:?}");
                 }
                 Op::GetInteger(s, vr) => {
                     let g: unsafe extern "C" fn(Component, *const u32, usize, *mut c_int) -> c_int = lib.get("fmi2GetInteger");
                     let mut x = 0;
-                    check(g(self.c(*s), vr, 1, &mut x));
+                    let r = self.call(*s, "fmi2GetInteger", |c| g(c, vr, 1, &mut x));
+                    assert_eq!(r, ERROR, "the models have no Integer variables");
                 }
                 Op::DoStep(s, t, h, no_prior) => {
                     let c = self.c(*s);
                     // NaN stands for "the right communication point", the common case.
                     let t = if t.is_nan() { current_time(f, c) } else { *t };
-                    check((f.do_step)(c, t, *h, *no_prior as c_int));
+                    let r = self.call(*s, "fmi2DoStep", |c| (f.do_step)(c, t, *h, *no_prior as c_int));
+                    self.moves(*s, r, OK, StepComplete);
+                    self.moves(*s, r, DISCARD, StepFailed);
                 }
                 Op::GetState(s) => {
                     let c = self.c(*s);
                     let i = s % 6;
-                    if !self.states[i].is_null() && self.state_owner[i] != c {
+                    if !self.states[i].is_null() && self.saved[i].is_some_and(|st| st.owner != c) {
                         self.free_state(i);
                     }
-                    check((f.get_state)(c, &mut self.states[i]));
-                    if !self.states[i].is_null() {
-                        self.state_owner[i] = c;
+                    let mut st = self.states[i];
+                    let r = self.call(*s, "fmi2GetFMUstate", |c| (f.get_state)(c, &mut st));
+                    self.states[i] = st;
+                    if r == OK {
+                        let sh = self.shadows[i].expect("fmi2GetFMUstate worked on a NULL component");
+                        assert!(!st.is_null());
+                        self.saved[i] = Some(SavedState { owner: c, model: sh.model, interface: sh.interface, state: sh.state });
                     }
                 }
                 Op::SetState(s, k) => {
-                    let c = self.c(*s);
                     // Only states that are alive: a freed one would be the importer's bug.
-                    let st = self.states[k % 6];
-                    check((f.set_state)(c, st));
+                    let (st, saved) = (self.states[k % 6], self.saved[k % 6]);
+                    let r = self.call(*s, "fmi2SetFMUstate", |c| (f.set_state)(c, st));
+                    if let (Some(sh), Some(saved)) = (self.shadows[s % 6], saved) {
+                        let fits = saved.model == sh.model && saved.interface == sh.interface;
+                        assert_eq!(r == OK, fits, "fmi2SetFMUstate of a state of model {} / type {} on model {} / type {}: {:?}", saved.model, saved.interface, sh.model, sh.interface, sh.env.map(messages).and_then(|m| m.last().cloned()));
+                        self.moves(*s, r, OK, saved.state);
+                    } else {
+                        assert_eq!(r, ERROR, "fmi2SetFMUstate with a NULL component or state");
+                    }
                 }
                 Op::SerializeRoundTrip(s, k) => {
-                    let (c, st) = (self.c(*s), self.states[k % 6]);
+                    let st = self.states[k % 6];
                     let mut n = 0usize;
-                    let r = (f.state_size)(c, st, &mut n);
-                    check(r);
+                    let r = self.call(*s, "fmi2SerializedFMUstateSize", |c| (f.state_size)(c, st, &mut n));
                     if r == OK {
                         let mut b = vec![0u8; n];
-                        check((f.serialize)(c, st, b.as_mut_ptr() as *mut c_char, n));
+                        let w = self.call(*s, "fmi2SerializeFMUstate", |c| (f.serialize)(c, st, b.as_mut_ptr() as *mut c_char, n));
+                        assert_eq!(w, OK, "serializing a state whose size was given");
                         let mut out = std::ptr::null_mut();
-                        let d = (f.deserialize)(c, b.as_ptr() as *const c_char, b.len(), &mut out);
-                        check(d);
+                        let d = self.call(*s, "fmi2DeSerializeFMUstate", |c| (f.deserialize)(c, b.as_ptr() as *const c_char, b.len(), &mut out));
+                        let fits = match (self.shadows[s % 6], self.saved[k % 6]) {
+                            (Some(sh), Some(saved)) => saved.model == sh.model && saved.interface == sh.interface,
+                            _ => false,
+                        };
+                        assert_eq!(d == OK, fits, "deserializing bytes of a state of the same model and interface: {:?}", self.shadows[s % 6].and_then(|sh| sh.env).map(messages).and_then(|m| m.last().cloned()));
                         if !out.is_null() {
-                            check((f.free_state)(c, &mut out));
+                            let c = self.c(*s);
+                            record("fmi2FreeFMUstate", (f.free_state)(c, &mut out));
                         }
                     }
                 }
                 Op::DeserializeGarbage(s, bytes) => {
                     let mut out = std::ptr::null_mut();
-                    let r = (f.deserialize)(self.c(*s), bytes.as_ptr() as *const c_char, bytes.len(), &mut out);
-                    check(r);
+                    let r = self.call(*s, "fmi2DeSerializeFMUstate", |c| (f.deserialize)(c, bytes.as_ptr() as *const c_char, bytes.len(), &mut out));
                     assert!(r == ERROR && out.is_null(), "random bytes were taken for an FMU state");
                 }
                 Op::Status(s, kind) => {
@@ -210,63 +353,79 @@ impl Session<'_> {
                     let r: unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int = lib.get("fmi2GetRealStatus");
                     let b: unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int = lib.get("fmi2GetBooleanStatus");
                     let (mut i, mut x) = (0, 0.0);
-                    check(g(self.c(*s), *kind, &mut i));
-                    check(r(self.c(*s), *kind, &mut x));
-                    check(b(self.c(*s), *kind, &mut i));
+                    self.call(*s, "fmi2GetStatus", |c| g(c, *kind, &mut i));
+                    self.call(*s, "fmi2GetRealStatus", |c| r(c, *kind, &mut x));
+                    self.call(*s, "fmi2GetBooleanStatus", |c| b(c, *kind, &mut i));
                 }
                 Op::DebugLogging(s, on, cat) => {
                     let names = [c"logEvents".as_ptr(), c"logStatusError".as_ptr(), c"nonsense%s".as_ptr(), std::ptr::null()];
                     let n = (*cat as usize) % 5;
-                    check((f.set_debug_logging)(self.c(*s), *on as c_int, n.min(4), names.as_ptr()));
+                    let r = self.call(*s, "fmi2SetDebugLogging", |c| (f.set_debug_logging)(c, *on as c_int, n.min(4), names.as_ptr()));
+                    // No categories: every failure category on; the first two: logStatusError as asked.
+                    if r == OK
+                        && let Some(sh) = self.shadows[s % 6].as_mut()
+                    {
+                        match n {
+                            0 => sh.errors_logged = true,
+                            2 => sh.errors_logged = *on,
+                            _ => {}
+                        }
+                    }
                 }
                 Op::NullComponent(k) => {
                     let n = std::ptr::null_mut();
-                    check(match k {
+                    let status = match k {
                         0 => (f.do_step)(n, 0.0, 1.0, 0),
                         1 => (f.exit_init)(n),
                         2 => (f.get_real)(n, std::ptr::null(), 5, std::ptr::null_mut()),
                         3 => (f.set_state)(n, std::ptr::null_mut()),
                         4 => (f.reset)(n),
                         _ => (f.free_state)(n, std::ptr::null_mut()),
-                    });
+                    };
+                    record("NULL component", status);
+                    assert_eq!(status, ERROR, "a NULL component");
                 }
                 Op::ModelExchange(s, k) => {
-                    let c = self.c(*s);
                     let mut buf = [0.5f64; 12];
                     let n = [0, 2, 4, 11, 12][(*k as usize) % 5];
                     let name = ["fmi2EnterEventMode", "fmi2EnterContinuousTimeMode"][(*k % 2) as usize];
                     let g: unsafe extern "C" fn(Component) -> c_int = lib.get(name);
-                    check(g(c));
-                    for f in ["fmi2GetDerivatives", "fmi2GetEventIndicators", "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates", "fmi2SetContinuousStates"] {
-                        let d: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int = lib.get(f);
-                        check(d(c, buf.as_mut_ptr(), n));
+                    let r = self.call(*s, name, |c| g(c));
+                    self.moves(*s, r, OK, if *k % 2 == 0 { EventMode } else { ContinuousTimeMode });
+                    for name in ["fmi2GetDerivatives", "fmi2GetEventIndicators", "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates", "fmi2SetContinuousStates"] {
+                        let d: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int = lib.get(name);
+                        self.call(*s, name, |c| d(c, buf.as_mut_ptr(), n));
                     }
                     let t: unsafe extern "C" fn(Component, f64) -> c_int = lib.get("fmi2SetTime");
-                    check(t(c, *k as f64 * 0.01));
+                    self.call(*s, "fmi2SetTime", |c| t(c, *k as f64 * 0.01));
                     let mut info = [0u64; 4];
                     let e: unsafe extern "C" fn(Component, *mut c_void) -> c_int = lib.get("fmi2NewDiscreteStates");
-                    check(e(c, info.as_mut_ptr() as *mut c_void));
+                    self.call(*s, "fmi2NewDiscreteStates", |c| e(c, info.as_mut_ptr() as *mut c_void));
                     let (mut a, mut b) = (0, 0);
                     let ci: unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int = lib.get("fmi2CompletedIntegratorStep");
-                    check(ci(c, 1, &mut a, &mut b));
+                    self.call(*s, "fmi2CompletedIntegratorStep", |c| ci(c, 1, &mut a, &mut b));
                     let dd: unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int = lib.get("fmi2GetDirectionalDerivative");
                     let (unk, kn) = ([30u32, 2, 97], [2u32, 0, 5]);
                     let mut out = [0.0; 3];
-                    check(dd(c, unk.as_ptr(), (*k as usize) % 4, kn.as_ptr(), 3, [1.0, 0.5, -1.0].as_ptr(), out.as_mut_ptr()));
+                    self.call(*s, "fmi2GetDirectionalDerivative", |c| dd(c, unk.as_ptr(), (*k as usize) % 4, kn.as_ptr(), 3, [1.0, 0.5, -1.0].as_ptr(), out.as_mut_ptr()));
                 }
             }
         }
     }
 
     fn free_state(&mut self, i: usize) {
-        unsafe { check((self.fmi.free_state)(self.state_owner[i], &mut self.states[i])) };
-        self.states[i] = std::ptr::null_mut();
+        let owner = self.saved[i].expect("a state without an owner").owner;
+        let r = unsafe { (self.fmi.free_state)(owner, &mut self.states[i]) };
+        record("fmi2FreeFMUstate", r);
+        assert_eq!(r, OK, "freeing a live state through its owner");
+        assert!(self.states[i].is_null(), "fmi2FreeFMUstate sets the pointer to NULL");
+        self.saved[i] = None;
     }
 
     /// Snapshots are freed through the instance that made them, before it goes.
     fn drop_states_of(&mut self, c: Component) {
         for i in 0..6 {
-            if !self.states[i].is_null() && self.state_owner[i] == c {
+            if !self.states[i].is_null() && self.saved[i].is_some_and(|st| st.owner == c) {
                 self.free_state(i);
             }
         }
@@ -294,23 +453,38 @@ fn current_time(f: &Fmi, c: Component) -> f64 {
 }
 
 #[test]
-fn random_call_sequences_never_crash() {
+fn random_call_sequences_never_crash_and_follow_the_state_machine() {
     let fmi = Fmi::load();
+    // Counted by the library itself: a panic caught in an instance without a logger is seen too.
+    let caught_panics: extern "C" fn() -> u64 = unsafe { fmi.lib.get("aero_fmu_caught_panics") };
     let cases: u32 = std::env::var("AERO_FMU_RANDOM_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
     let config = ProptestConfig { cases, failure_persistence: None, ..ProptestConfig::default() };
     proptest!(config, |(ops in prop::collection::vec(op(), CALLS_PER_CASE))| {
-        let mut s = Session { fmi: &fmi, slots: [std::ptr::null_mut(); 6], states: [std::ptr::null_mut(); 6], state_owner: [std::ptr::null_mut(); 6] };
+        let panics_before = caught_panics();
+        let mut s = Session { fmi: &fmi, slots: [std::ptr::null_mut(); 6], shadows: [None; 6], states: [std::ptr::null_mut(); 6], saved: [None; 6], next_env: 100_000, caught_panics };
         for op in &ops {
             s.apply(op);
         }
         s.end();
-        let mut log = LOG.lock().unwrap();
-        let panics: Vec<_> = log.iter().filter(|m| m.3.contains("panic caught")).cloned().collect();
-        log.clear();
-        drop(log);
-        prop_assert!(panics.is_empty(), "a panic was caught at the boundary: {panics:?}");
+        LOG.lock().unwrap().clear();
+        prop_assert_eq!(caught_panics(), panics_before, "a panic was caught at the boundary");
     });
-    let calls = CALLS.load(Ordering::Relaxed);
-    eprintln!("{calls} calls into the FMU");
-    assert!(calls as u64 >= cases as u64 * CALLS_PER_CASE as u64, "only {calls} calls");
+    // The sequences reached every part of both state machines, not only refusals. A few
+    // sequences (the valgrind run's 8) cannot be expected to; the default 200 do, every time
+    // this was tried (and a broken driver or a library that refuses everything fails here).
+    let outcomes = OUTCOMES.lock().unwrap();
+    eprintln!("outcomes (function, status) -> count: {outcomes:?}");
+    if cases < 100 {
+        eprintln!("coverage of the state machines not judged for {cases} sequences (judged from 100 on)");
+        return;
+    }
+    let reached = |f: &'static str, status: c_int| outcomes.get(&(f, status)).copied().unwrap_or(0);
+    for (f, status) in [
+        ("fmi2ExitInitializationMode", OK), ("fmi2DoStep", OK), ("fmi2DoStep", ERROR), ("fmi2DoStep", DISCARD),
+        ("fmi2GetReal", OK), ("fmi2SetReal", OK), ("fmi2SetReal", ERROR), ("fmi2GetFMUstate", OK), ("fmi2SetFMUstate", OK),
+        ("fmi2SetFMUstate", ERROR), ("fmi2DeSerializeFMUstate", OK), ("fmi2Terminate", OK), ("fmi2Reset", OK),
+        ("fmi2EnterContinuousTimeMode", OK), ("fmi2GetDerivatives", OK), ("fmi2NewDiscreteStates", OK),
+    ] {
+        assert!(reached(f, status) > 0, "no call of {f} returned {status} in {cases} sequences");
+    }
 }

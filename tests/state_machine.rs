@@ -3,90 +3,35 @@
 //! return fmi2Error with a message that names the function and the state.
 
 mod common;
+use common::states::*;
 use common::*;
 use std::ffi::{c_char, c_int, c_void};
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum S {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    EventMode,
-    ContinuousTimeMode,
-    Terminated,
-}
-use S::*;
-const CS_STATES: [S; 5] = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated];
-const ME_STATES: [S; 5] = [Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated];
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Expect {
-    Works,
-    WrongState,
-    WrongInterface,
+/// What the table test needs to know of a model: real value references of each kind and the
+/// sizes of its Model Exchange arrays, as documented (plant: 4 states; controller: 9 estimates
+/// and the 2 integrals, 2 quantizer event indicators), not read back from the code.
+struct Subject {
+    id: &'static str,
+    output: u32,
+    input: u32,
+    flag: u32,
+    states: usize,
+    indicators: usize,
+    directional: bool,
 }
 
-const CS: c_int = 1;
-const ME: c_int = 0;
-
-/// The standard's tables (§4.2.4 for CS, §3.2.3 for ME) for the functions with a component.
-fn expect(interface: c_int, f: &str, s: S) -> Expect {
-    let me_only = matches!(f, "fmi2EnterEventMode" | "fmi2NewDiscreteStates" | "fmi2EnterContinuousTimeMode" | "fmi2CompletedIntegratorStep"
-        | "fmi2SetTime" | "fmi2SetContinuousStates" | "fmi2GetDerivatives" | "fmi2GetEventIndicators" | "fmi2GetContinuousStates"
-        | "fmi2GetNominalsOfContinuousStates");
-    let cs_only = matches!(f, "fmi2DoStep" | "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus" | "fmi2GetStringStatus");
-    if (me_only && interface == CS) || (cs_only && interface == ME) {
-        return Expect::WrongInterface;
-    }
-    let running: &[S] = if interface == CS { &[StepComplete, StepFailed] } else { &[EventMode, ContinuousTimeMode] };
-    let ok = match f {
-        "fmi2SetDebugLogging" | "fmi2Reset" | "fmi2GetFMUstate" | "fmi2SetFMUstate" | "fmi2FreeFMUstate"
-        | "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => true,
-        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => s == Instantiated,
-        "fmi2ExitInitializationMode" => s == InitializationMode,
-        "fmi2Terminate" => running.contains(&s),
-        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" | "fmi2GetDirectionalDerivative" => {
-            s == InitializationMode || s == Terminated || running.contains(&s)
-        }
-        "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" => matches!(s, Instantiated | InitializationMode | StepComplete | EventMode | ContinuousTimeMode),
-        "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives" => false, // not provided, see below
-        "fmi2DoStep" => s == StepComplete,
-        "fmi2CancelStep" => false, // only in StepInProgress, which synchronous steps never enter
-        "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus" | "fmi2GetStringStatus" => {
-            matches!(s, StepComplete | StepFailed | Terminated)
-        }
-        "fmi2EnterEventMode" | "fmi2SetTime" => matches!(s, EventMode | ContinuousTimeMode),
-        "fmi2NewDiscreteStates" | "fmi2EnterContinuousTimeMode" => s == EventMode,
-        "fmi2CompletedIntegratorStep" | "fmi2SetContinuousStates" => s == ContinuousTimeMode,
-        "fmi2GetDerivatives" => matches!(s, EventMode | ContinuousTimeMode | Terminated),
-        "fmi2GetEventIndicators" | "fmi2GetContinuousStates" => matches!(s, InitializationMode | EventMode | ContinuousTimeMode | Terminated),
-        "fmi2GetNominalsOfContinuousStates" => matches!(s, Instantiated | EventMode | ContinuousTimeMode | Terminated),
-        other => panic!("{other} has no row in the table"),
-    };
-    if ok { Expect::Works } else { Expect::WrongState }
+fn subjects() -> [Subject; 2] {
+    use aero_fmu::models::{controller, helicopter};
+    [
+        Subject { id: "Helicopter2DOF", output: helicopter::PITCH, input: helicopter::U1, flag: helicopter::PHI2_PRINTED, states: 4, indicators: 0, directional: true },
+        Subject { id: "QuantizedAdaptiveController", output: controller::U[0], input: controller::PITCH, flag: controller::PHI2_PRINTED, states: 11, indicators: 2, directional: false },
+    ]
 }
 
-/// Capabilities the FMUs declare false: refused in every state with "not provided".
-fn not_provided(f: &str) -> bool {
-    matches!(f, "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives")
-}
-
-fn state_name(s: S) -> &'static str {
-    match s {
-        Instantiated => "Instantiated",
-        InitializationMode => "InitializationMode",
-        StepComplete => "StepComplete",
-        StepFailed => "StepFailed",
-        EventMode => "EventMode",
-        ContinuousTimeMode => "ContinuousTimeMode",
-        Terminated => "Terminated",
-    }
-}
-
-/// A plant instance of `interface` driven into state `s`.
-fn instance_in(fmi: &Fmi, interface: c_int, s: S, env: usize) -> Component {
-    let c = if interface == CS { fmi.instantiate_cs("Helicopter2DOF", env) } else { fmi.instantiate_me("Helicopter2DOF", env) };
+/// An instance of `m` and `interface` driven into state `s`.
+fn instance_in(fmi: &Fmi, m: &Subject, interface: c_int, s: S, env: usize) -> Component {
+    use aero_fmu::models::{controller, helicopter};
+    let c = fmi.instantiate_as(m.id, env, interface);
     assert!(!c.is_null());
     unsafe {
         if s == Instantiated {
@@ -97,11 +42,27 @@ fn instance_in(fmi: &Fmi, interface: c_int, s: S, env: usize) -> Component {
         if s == InitializationMode {
             return c;
         }
+        if s == StepFailed && m.id == "QuantizedAdaptiveController" {
+            // det B̂ may shrink to its minimum (as in tests/robustness.rs), which ends a step
+            // with fmi2Discard while every output stays finite.
+            let det0 = 0.0506 * 0.081 + 0.0506 * 0.0645;
+            for (vr, x) in [(controller::DET_B_MIN, det0 * 0.999), (controller::HAT_MIN[5], 1e-6), (controller::GAMMA[5], 100.0), (controller::GAMMA[6], 100.0)] {
+                assert_eq!(fmi.set(c, vr, x), OK);
+            }
+        }
         assert_eq!((fmi.exit_init)(c), OK);
         match s {
-            StepFailed => {
-                assert_eq!(fmi.set(c, 0, 1e300), OK);
+            StepFailed if m.id == "Helicopter2DOF" => {
+                assert_eq!(fmi.set(c, helicopter::U1, 1e300), OK);
                 assert_eq!((fmi.do_step)(c, 0.0, 1.0, 1), DISCARD);
+            }
+            StepFailed => {
+                assert_eq!(fmi.set(c, controller::PITCH, 0.5), OK);
+                let mut t = 0.0;
+                while (fmi.do_step)(c, t, 1e-3, 1) == OK {
+                    t += 1e-3;
+                    assert!(t < 1.0, "no discard");
+                }
             }
             ContinuousTimeMode => {
                 let f: unsafe extern "C" fn(Component) -> c_int = fmi.lib.get("fmi2EnterContinuousTimeMode");
@@ -116,8 +77,10 @@ fn instance_in(fmi: &Fmi, interface: c_int, s: S, env: usize) -> Component {
 
 type Call = Box<dyn Fn(&Library, Component) -> c_int>;
 
-/// Every function with component argument, called with arguments valid in some state.
-fn calls() -> Vec<(&'static str, Call)> {
+/// Every function with component argument, called with arguments valid in some state: the
+/// model's own value references and array sizes. The models have no Integer or String
+/// variables, so for those four functions n = 0 is the only valid call.
+fn calls(m: &Subject) -> Vec<(&'static str, Call)> {
     macro_rules! call {
         ($name:literal, fn($($t:ty),*), |$f:ident, $c:ident| $body:expr) => {
             ($name, Box::new(move |lib: &Library, $c: Component| {
@@ -127,9 +90,10 @@ fn calls() -> Vec<(&'static str, Call)> {
             }) as Call)
         };
     }
-    let vr = [2u32];
-    let flag_vr = [17u32];
-    let input_vr = [0u32];
+    let vr = [m.output];
+    let flag_vr = [m.flag];
+    let input_vr = [m.input];
+    let (nx, nz) = (m.states, m.indicators);
     vec![
         call!("fmi2SetDebugLogging", fn(c_int, usize, *const *const c_char), |f, c| f(c, 1, 0, std::ptr::null())),
         call!("fmi2SetupExperiment", fn(c_int, f64, f64, c_int, f64), |f, c| f(c, 0, 0.0, 0.0, 0, 0.0)),
@@ -143,7 +107,7 @@ fn calls() -> Vec<(&'static str, Call)> {
         call!("fmi2GetString", fn(*const u32, usize, *mut *const c_char), |f, c| { let mut x = std::ptr::null(); f(c, vr.as_ptr(), 0, &mut x) }),
         call!("fmi2SetReal", fn(*const u32, usize, *const f64), |f, c| f(c, input_vr.as_ptr(), 1, &1.0)),
         call!("fmi2SetInteger", fn(*const u32, usize, *const c_int), |f, c| f(c, vr.as_ptr(), 0, &0)),
-        call!("fmi2SetBoolean", fn(*const u32, usize, *const c_int), |f, c| f(c, flag_vr.as_ptr(), 0, &0)),
+        call!("fmi2SetBoolean", fn(*const u32, usize, *const c_int), |f, c| f(c, flag_vr.as_ptr(), 1, &0)),
         call!("fmi2SetString", fn(*const u32, usize, *const *const c_char), |f, c| f(c, vr.as_ptr(), 0, std::ptr::null())),
         call!("fmi2GetFMUstate", fn(*mut *mut c_void), |f, c| {
             let mut s = std::ptr::null_mut();
@@ -183,11 +147,17 @@ fn calls() -> Vec<(&'static str, Call)> {
         call!("fmi2EnterContinuousTimeMode", fn(), |f, c| f(c)),
         call!("fmi2CompletedIntegratorStep", fn(c_int, *mut c_int, *mut c_int), |f, c| { let (mut a, mut b) = (0, 0); f(c, 1, &mut a, &mut b) }),
         call!("fmi2SetTime", fn(f64), |f, c| f(c, 0.0)),
-        call!("fmi2SetContinuousStates", fn(*const f64, usize), |f, c| f(c, [0.0; 4].as_ptr(), 4)),
-        call!("fmi2GetDerivatives", fn(*mut f64, usize), |f, c| f(c, [0.0; 4].as_mut_ptr(), 4)),
-        call!("fmi2GetEventIndicators", fn(*mut f64, usize), |f, c| f(c, std::ptr::null_mut(), 0)),
-        call!("fmi2GetContinuousStates", fn(*mut f64, usize), |f, c| f(c, [0.0; 4].as_mut_ptr(), 4)),
-        call!("fmi2GetNominalsOfContinuousStates", fn(*mut f64, usize), |f, c| f(c, [0.0; 4].as_mut_ptr(), 4)),
+        call!("fmi2SetContinuousStates", fn(*const f64, usize), |f, c| {
+            // The instance's own states, so that the call is valid whatever the model.
+            let get: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int = lib().get("fmi2GetContinuousStates");
+            let mut x = [0.0; 16];
+            get(c, x.as_mut_ptr(), nx);
+            f(c, x.as_ptr(), nx)
+        }),
+        call!("fmi2GetDerivatives", fn(*mut f64, usize), |f, c| f(c, [0.0; 16].as_mut_ptr(), nx)),
+        call!("fmi2GetEventIndicators", fn(*mut f64, usize), |f, c| f(c, [0.0; 16].as_mut_ptr(), nz)),
+        call!("fmi2GetContinuousStates", fn(*mut f64, usize), |f, c| f(c, [0.0; 16].as_mut_ptr(), nx)),
+        call!("fmi2GetNominalsOfContinuousStates", fn(*mut f64, usize), |f, c| f(c, [0.0; 16].as_mut_ptr(), nx)),
     ]
 }
 
@@ -234,55 +204,70 @@ fn serialized(c: Component) -> Vec<u8> {
 }
 
 #[test]
-fn every_function_in_every_state_of_both_interfaces() {
+fn every_function_in_every_state_of_both_interfaces_and_both_models() {
     let fmi = Fmi::load();
     let mut checked = 0;
     let mut env = 400;
-    for (interface, states) in [(CS, CS_STATES), (ME, ME_STATES)] {
-        for (name, call) in calls() {
-            for s in states {
-                env += 1;
-                let c = instance_in(&fmi, interface, s, env);
-                let before = messages(env).len();
-                let status = call(&fmi.lib, c);
-                let new: Vec<_> = messages(env).into_iter().skip(before).collect();
-                let said = |text: &str| new.iter().any(|m| m.2.starts_with(name) && m.2.contains(text));
-                let what = format!("{name} in {s:?} ({})", if interface == CS { "CS" } else { "ME" });
-                match expect(interface, name, s) {
-                    _ if not_provided(name) => {
-                        assert_eq!(status, ERROR, "{what}");
-                        assert!(said("not provided"), "{what}: {new:?}");
+    for m in subjects() {
+        for (interface, states) in [(CS, CS_STATES), (ME, ME_STATES)] {
+            for (name, call) in calls(&m) {
+                for s in states {
+                    env += 1;
+                    let c = instance_in(&fmi, &m, interface, s, env);
+                    let before = messages(env).len();
+                    let status = call(&fmi.lib, c);
+                    let new: Vec<_> = messages(env).into_iter().skip(before).collect();
+                    let said = |text: &str| new.iter().any(|msg| msg.2.starts_with(name) && msg.2.contains(text));
+                    let what = format!("{} {name} in {s:?} ({})", m.id, if interface == CS { "CS" } else { "ME" });
+                    // Refusals that come from the variable or the capability, not the state.
+                    let fixed_after_init = name == "fmi2SetBoolean" && !matches!(s, Instantiated | InitializationMode);
+                    let no_derivatives = name == "fmi2GetDirectionalDerivative" && !m.directional;
+                    match expect(interface, name, s) {
+                        _ if not_provided(name) => {
+                            assert_eq!(status, ERROR, "{what}");
+                            assert!(said("not provided"), "{what}: {new:?}");
+                        }
+                        Expect::Works if fixed_after_init => {
+                            assert_eq!(status, ERROR, "{what}: a fixed parameter after initialization");
+                            assert!(said("cannot be set in state"), "{what}: {new:?}");
+                        }
+                        Expect::Works if no_derivatives => {
+                            assert_eq!(status, ERROR, "{what}");
+                            assert!(said("not provided: providesDirectionalDerivative is false"), "{what}: {new:?}");
+                        }
+                        Expect::Works => {
+                            assert!(!said("not allowed in state"), "{what} refused: {new:?}");
+                            assert!(status == OK || status == DISCARD, "{what} returned {status}: {new:?}");
+                        }
+                        Expect::WrongState => {
+                            assert_eq!(status, ERROR, "{what} must be refused");
+                            assert!(said(&format!("not allowed in state {}", state_name(s))), "{what}: message must name function and state, got {new:?}");
+                        }
+                        Expect::WrongInterface => {
+                            assert_eq!(status, ERROR, "{what} must be refused");
+                            assert!(said("function; this instance was created for"), "{what}: {new:?}");
+                        }
                     }
-                    Expect::Works => {
-                        assert!(!said("not allowed in state"), "{what} refused: {new:?}");
-                        assert!(status == OK || status == DISCARD, "{what} returned {status}: {new:?}");
-                    }
-                    Expect::WrongState => {
-                        assert_eq!(status, ERROR, "{what} must be refused");
-                        assert!(said(&format!("not allowed in state {}", state_name(s))), "{what}: message must name function and state, got {new:?}");
-                    }
-                    Expect::WrongInterface => {
-                        assert_eq!(status, ERROR, "{what} must be refused");
-                        assert!(said("function; this instance was created for"), "{what}: {new:?}");
-                    }
+                    // Refused calls leave the instance usable: free works in every state.
+                    unsafe { (fmi.free)(c) };
+                    checked += 1;
                 }
-                // Refused calls leave the instance usable: free works in every state.
-                unsafe { (fmi.free)(c) };
-                checked += 1;
             }
         }
     }
     // 44 functions less the two without a component, fmi2Instantiate and fmi2FreeInstance.
-    assert_eq!(checked, 2 * 40 * 5);
+    assert_eq!(checked, 2 * 2 * 40 * 5);
 }
 
 #[test]
 fn free_instance_works_in_every_state_and_null_is_ignored() {
     let fmi = Fmi::load();
-    for (interface, states) in [(CS, CS_STATES), (ME, ME_STATES)] {
-        for s in states {
-            let c = instance_in(&fmi, interface, s, 0);
-            unsafe { (fmi.free)(c) };
+    for m in subjects() {
+        for (interface, states) in [(CS, CS_STATES), (ME, ME_STATES)] {
+            for s in states {
+                let c = instance_in(&fmi, &m, interface, s, 0);
+                unsafe { (fmi.free)(c) };
+            }
         }
     }
     unsafe { (fmi.free)(std::ptr::null_mut()) };

@@ -543,7 +543,14 @@ impl Model for Controller {
                     self.sample_index = ((t - self.t0) / period + 1e-6).floor();
                     self.sample(t, true);
                 }
-                Ok(EventUpdate { states_changed: false, next_event_time: Some(self.t0 + (self.sample_index + 1.0) * period) })
+                let following = self.t0 + (self.sample_index + 1.0) * period;
+                // Where time cannot resolve the period, the importer would be handed the same
+                // event time for ever.
+                if !(following > t) {
+                    return Err(StepFailure(format!(
+                        "sample_period = {period} is below the resolution of time at t = {t}: the next sample time would not advance")));
+                }
+                Ok(EventUpdate { states_changed: false, next_event_time: Some(following) })
             }
             Mode::Continuous => {
                 // u is current: the instance refreshed the outputs before this call, and marks
@@ -604,7 +611,10 @@ impl Model for Controller {
 
     fn check_hidden(&self, hidden: &[f64]) -> Result<(), String> {
         let flag = |x: f64| x == 0.0 || x == 1.0;
-        if hidden.len() != HIDDEN || !flag(hidden[0]) || hidden.iter().any(|x| !x.is_finite()) {
+        // τ (hidden[1..10]) follows the inputs and may overflow with absurd ones, as the
+        // outputs may; a state this FMU saved must be accepted back, so only the sampling
+        // bookkeeping has to be finite.
+        if hidden.len() != HIDDEN || !flag(hidden[0]) || hidden[10..].iter().any(|x| !x.is_finite()) {
             return Err("malformed controller state".into());
         }
         Ok(())

@@ -294,7 +294,11 @@ impl Model for Helicopter {
         // The instance refreshed the derivatives at (t, x, u) before this call: the first slope.
         let slope = DER.map(|vr| self.r(vr));
         let mut next = self.next_step;
-        solver::integrate(|_, x| coeffs.rhs(x, v), t, t + h, &mut x, slope, &mut next, tol)
+        // Eqs. (3)-(4) do not depend on time and the inputs are held, so the step is
+        // integrated in its own time, over the span by which the instance's clock advances:
+        // the solver's floor on sub-steps (relative to |t|) then does not refuse steps late in
+        // a long simulation.
+        solver::integrate(|_, x| coeffs.rhs(x, v), 0.0, (t + h) - t, &mut x, slope, &mut next, tol)
             .map_err(|e| StepFailure(format!("plant integration failed: {e}")))?;
         for (vr, value) in STATES.into_iter().zip(x) {
             self.v[vr as usize] = value;

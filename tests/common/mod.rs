@@ -2,6 +2,8 @@
 //! would, and calls the exported C functions through their addresses.
 #![allow(dead_code)]
 
+pub mod states;
+
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -59,6 +61,18 @@ impl Library {
 }
 
 pub type Component = *mut c_void;
+
+/// `fmi2EventInfo`
+#[repr(C)]
+#[derive(Default, Debug)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: c_int,
+    pub terminate_simulation: c_int,
+    pub nominals_changed: c_int,
+    pub values_changed: c_int,
+    pub next_event_time_defined: c_int,
+    pub next_event_time: f64,
+}
 pub type LoggerFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
 
 #[repr(C)]
