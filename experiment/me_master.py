@@ -205,8 +205,10 @@ class MEStats:
     rhs_evaluations: int = 0       # evaluations of the coupled right-hand side
     indicator_evaluations: int = 0
     restarts: int = 0              # solver (re)starts: the first and one after every event
-    discrete_output_changes: int = 0   # steps after which u1/u2, declared discrete, differed
-                                       # from their values after the last event (must be 0)
+    # accepted steps at whose end the plant's inputs u1, u2 differed from their values after
+    # the last event: 0 when the voltages are piecewise constant (sampled mode, continuous mode
+    # with l > 0), about every step when they are not (continuous mode, l = 0)
+    u_changes_between_events: int = 0
     wall_time: float = 0.0
     final_time: float = 0.0
     terminated: bool = False       # the FMU asked to terminate (terminateSimulation)
@@ -283,9 +285,7 @@ class ClosedLoopME:
         self.y_out, self.y_in = p.vrs(STATES), c.vrs(STATES)
         self.u_out, self.u_in = c.vrs(VOLTAGES), p.vrs(VOLTAGES)
         self.y_buf, self.u_buf = _Buffer(len(STATES)), _Buffer(len(VOLTAGES))
-        self.u_held = np.zeros(len(VOLTAGES))
-        # u1, u2 declared discrete may change only at events: the master counts violations
-        self.u_discrete = all(c.fmu.variable(n).variability == "discrete" for n in VOLTAGES)
+        self.u_held = np.zeros(len(VOLTAGES))       # u after the last event
         self._cur_t = None          # (t, y object) last set on the FMUs by the rhs
         self._cur_y = None
         self.stats = MEStats()
@@ -674,9 +674,10 @@ def run_closed_loop_me(plant_fmu, ctrl_fmu, stop_time: float = 50.0,
                     if step_event:        # a step event is handled like a state event
                         t, y, state_event = t_new, solver.y.copy(), True
                         break
-                    # discrete u1, u2 must not change in continuous time mode
-                    if loop.u_discrete and not np.array_equal(loop.u_buf.np, loop.u_held):
-                        stats.discrete_output_changes += 1
+                    # u1, u2 as the plant last got them, inside (t_old, t_new]: at t_new
+                    # (these pairs end a step with a rhs there) or at a grid point
+                    if not np.array_equal(loop.u_buf.np, loop.u_held):
+                        stats.u_changes_between_events += 1
                     if progress is not None and t_new >= next_tick:
                         progress((t_new - t0) / (t_end - t0))
                         next_tick = t_new + tick

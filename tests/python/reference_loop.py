@@ -98,7 +98,6 @@ class Scenario:
     freq: float = 0.05
     lam: float = 0.999
     printed_phi2: bool = False
-    flip_beta2_sign: bool = False     # deliberately wrong reading of eq. (23), for a negative test
     plant: dict = field(default_factory=physical_defaults)
 
 
@@ -142,10 +141,9 @@ def simulate(s: Scenario, t_end=50.0, h=1e-3, substeps=1, record_every=1):
         p1, p2 = phi(x, s.printed_phi2)
         ub1 = -z1 - sum(a * b for a, b in zip(p1, th1)) - c3 * z3 - c1 * (x[2] - r1d) + r1dd   # (21)
         ub2 = -z2 - sum(a * b for a, b in zip(p2, th2)) - c4 * z4 - c2 * x[3]                 # (22)
-        row2 = (-b2[0], b2[1]) if s.flip_beta2_sign else (b2[0], b2[1])
-        det = b1[0] * row2[1] - b1[1] * row2[0]
-        u1 = (row2[1] * ub1 - b1[1] * ub2) / det          # (19), inverse of the 2x2 B_hat (20), (23)
-        u2 = (-row2[0] * ub1 + b1[0] * ub2) / det
+        det = b1[0] * b2[1] - b1[1] * b2[0]
+        u1 = (b2[1] * ub1 - b1[1] * ub2) / det            # (19), inverse of the 2x2 B_hat (20), (23)
+        u2 = (-b2[0] * ub1 + b1[0] * ub2) / det
         q1, q2 = quantize(u1, s.l[0], s.u0[0]), quantize(u2, s.l[1], s.u0[1])
         zn = math.sqrt(z1 * z1 + z2 * z2 + z3 * z3 + z4 * z4)
         if k % record_every == 0:

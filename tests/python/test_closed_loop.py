@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
+import paper
 import reference_loop
 from experiment import cosim
-from experiment.run import PAPER_TABLE_I
 
 LEVELS = [0.0, 0.1, 0.5, 1.0, 1.5]
 STOP, H = 50.0, 1e-3
@@ -94,17 +94,44 @@ def test_quantizer_levels(sweep):
         assert len(np.unique(q)) > 3
 
 
-def test_quantized_error_bound(sweep):
-    """Theorem 2 / Fig. 8: ||z|| <= mu once the transient is over (t >= 5 s)."""
+def test_mu_output_regression_guard(sweep):
+    """Regression guard, not evidence: the output mu is compared with reference_loop.mu_bound,
+    the same reading of eq. (45) (README) written a second time, so a wrong reading would pass
+    both. What the paper claims about mu is checked in test_theorem_2_ultimate_bound."""
     r = sweep[1.0]
     mu = r["mu"]
-    assert np.ptp(mu) == 0.0
-    # eq. (45) with beta = beta_hat(0), delta_k = l/2 (eq. 40), lambda = 0.999, c0 = 3
+    assert np.ptp(mu) == 0.0                      # beta = beta_hat(0): a constant
     assert mu[0] == pytest.approx(reference_loop.mu_bound(reference_loop.Scenario(l=(1, 1))),
                                   rel=1e-12)
-    late = r["time"] >= 5.0
-    worst = (r["z_norm"][late] / mu[late]).max()
-    assert worst <= 1.0, f"max ||z||/mu for t >= 5 s is {worst}"
+
+
+def z_norm_from_states(r) -> np.ndarray:
+    """||z|| of eqs. (9)-(14) from the plant's outputs and the reference of Section IV, not
+    from anything the controller reports."""
+    t, a, w = r["time"], paper.PITCH_AMPLITUDE, 2 * math.pi * paper.PITCH_FREQUENCY
+    c1, c2 = paper.C[:2]
+    z1 = r["pitch"] - a * np.sin(w * t)
+    z2 = r["yaw"]
+    z3 = r["pitch_rate"] + c1 * z1 - a * w * np.cos(w * t)
+    z4 = r["yaw_rate"] + c2 * z2
+    return np.sqrt(z1 ** 2 + z2 ** 2 + z3 ** 2 + z4 ** 2)
+
+
+@pytest.mark.parametrize("level", [0.1, 0.5, 1.0, 1.5])
+def test_theorem_2_ultimate_bound(sweep, level):
+    """Theorem 2: ||z|| converges to the set ||z|| <= mu (45), i.e. from some T on it stays
+    inside. Measured T: 5.03 s (l = 0.1), 3.98 s, 2.82 s, 0.56 s (l = 1.5); asked: T <= 10 s,
+    so the bound holds over the last 40 s at every communication point. For l = 1, Fig. 8: the
+    norm enters the bound, leaves it for a short period, then remains within it."""
+    r = sweep[level]
+    mu = paper.mu(level)
+    outside = z_norm_from_states(r) > mu
+    t_last_out = r["time"][outside].max()
+    assert t_last_out <= 10.0, f"||z|| > mu = {mu:.4g} at t = {t_last_out} s"
+    if level == 1.0:
+        first_in = np.argmax(~outside)
+        assert outside[first_in:].any(), "Fig. 8: ||z|| should leave the bound after entering"
+        assert r["time"][first_in] < 1.0 and t_last_out < 5.0
 
 
 def test_z_track_grows_with_quantization(sweep):
@@ -116,28 +143,48 @@ def test_z_track_grows_with_quantization(sweep):
 @pytest.mark.parametrize("level", LEVELS)
 def test_u_total_near_table_I(sweep, level):
     """Eq. (47) over 50 s within 5 % of Table I (the paper's are hardware measurements)."""
-    paper = PAPER_TABLE_I[level][1]
+    measured = paper.TABLE_I[level][1]
     u_total = sweep[level]["u_total"][-1]
-    assert abs(u_total - paper) / paper < 0.05, (u_total, paper)
+    assert abs(u_total - measured) / measured < 0.05, (u_total, measured)
 
 
 @pytest.mark.parametrize("level", [0.0, 1.0])
 def test_fmus_match_reference_loop(sweep, reference, level):
+    """Same sampled-data loop, other integrator (RK4 at 1 ms against Dormand-Prince at rtol
+    1e-10): measured to agree within 2e-11 relative in z_track and 6e-13 rad in the state, so
+    a 1e-8 tolerance still sees a change of the loop far below anything the paper reports."""
     r, ref = sweep[level], reference[level]
-    assert r["z_track"][-1] == pytest.approx(ref["z_track"], rel=1e-3)
-    assert r["u_total"][-1] == pytest.approx(ref["u_total"], rel=1e-3)
+    assert r["z_track"][-1] == pytest.approx(ref["z_track"], rel=1e-8)
+    assert r["u_total"][-1] == pytest.approx(ref["u_total"], rel=1e-8)
     final = np.array([r[s][-1] for s in cosim.STATES])
-    assert np.abs(final - ref["final_state"]).max() < 1e-6, (final, ref["final_state"])
+    assert np.abs(final - ref["final_state"]).max() < 1e-9, (final, ref["final_state"])
 
 
-def test_sign_convention_of_eq_23(sweep):
-    """beta_hat_2 = [-beta_hat_21, beta_hat_22] (eq. 23) matters: read with the opposite sign
-    the inverse of B_hat (eq. 19) pushes the yaw the wrong way and the loop is unstable -- the
-    reference diverges past 5 deg of yaw within 0.25 s (measured 8.6 deg; it overflows soon
-    after) -- while the FMU loop keeps |yaw| below 0.01 deg over all 50 s."""
-    wrong = reference_loop.simulate(reference_loop.Scenario(flip_beta2_sign=True), t_end=0.25)
-    assert max(abs(math.degrees(row[2])) for row in wrong["rows"]) > 5.0
-    assert np.degrees(np.abs(sweep[0.0]["yaw"])).max() < 0.01
+FLIPPED_BETA2 = {"beta2_hat0_1": 0.0645,          # +b21 where eq. (23) puts -b21
+                 "beta2_hat_min_1": 0.00645, "beta2_hat_max_1": 0.645}   # the box, mirrored
+
+
+def test_sign_convention_of_eq_23(plant_fmu, ctrl_fmu):
+    """beta_hat_2 = [-beta_hat_21, beta_hat_22] (eq. 23) matters. The FMU started with the
+    first element's sign flipped (its box mirrored with it, else the start value is refused)
+    inverts the wrong B_hat (eq. 19) and loses the yaw: measured 2.2 deg within 5 s, 0.47 deg
+    still after 10 s (the projection holds the estimates on their box, so it does not diverge),
+    where the paper's sign keeps |yaw| below 0.01 deg (test_no_quantization_tracks). The
+    reference loop started with the same flipped estimate gives the same trajectory."""
+    out = ("yaw", "pitch", "pitch_ref")
+    wrong = cosim.run_closed_loop(plant_fmu, ctrl_fmu, stop_time=STOP, step=H,
+                                  params=FLIPPED_BETA2, outputs=out, record_every=10)
+    yaw = np.degrees(np.abs(wrong["yaw"]))
+    late = wrong["time"] >= 10.0
+    assert yaw.max() > 1.5, yaw.max()
+    assert yaw[late].max() > 0.2, yaw[late].max()
+    # pitch is still tracked: the wrong sign shows in the yaw
+    assert np.degrees(np.abs(wrong["pitch"] - wrong["pitch_ref"])[late]).max() < 0.05
+
+    ref = reference_loop.simulate(reference_loop.Scenario(beta2_0=(0.0645, 0.0810)), t_end=STOP,
+                                  h=H, record_every=10)
+    ref_yaw = np.array([row[2] for row in ref["rows"]])
+    assert np.abs(wrong["yaw"] - ref_yaw).max() < 1e-6
 
 
 def test_external_reference_equals_internal(plant_fmu, ctrl_fmu):

@@ -6,11 +6,26 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
+import paper
+import reference_loop
 from conftest import REPO
 from experiment import run
 
 LEVELS = ["0", "0.1", "0.5", "1", "1.5"]
+STOP = 5.0
+
+
+def close_to_printed(cell: str, value: float) -> bool:
+    """`cell` is `value` rounded to the digits it shows (half a unit of its last digit, plus
+    1e-9 relative for two loops that differ by rounding)."""
+    text = cell.strip().lstrip("+")
+    mantissa = text.lower().split("e")[0]
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    exponent = int(text.lower().split("e")[1]) if "e" in text.lower() else 0
+    half_unit = 0.5 * 10.0 ** (exponent - decimals)
+    return abs(float(text) - value) <= half_unit + 1e-9 * abs(value)
 
 
 def parse_table(path):
@@ -25,7 +40,7 @@ def parse_table(path):
 def test_main_job_writes_everything(fmu_dir, tmp_path):
     out = tmp_path / "results"
     proc = subprocess.run([sys.executable, os.path.join(REPO, "experiment", "run.py"),
-                           "--stop-time", "5", "--out", str(out), "--fmu-dir", fmu_dir],
+                           "--stop-time", f"{STOP:g}", "--out", str(out), "--fmu-dir", fmu_dir],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "l=1.5: 100%" in proc.stderr                     # per-run progress
@@ -35,7 +50,7 @@ def test_main_job_writes_everything(fmu_dir, tmp_path):
         csv = out / run.csv_name(float(level))
         data = np.genfromtxt(csv, delimiter=",", names=True)
         assert set(run.OUTPUTS) <= set(data.dtype.names)
-        assert len(data) == 501 and data["time"][-1] == 5.0     # every 10 ms, to t_end
+        assert len(data) == 501 and data["time"][-1] == STOP    # every 10 ms, to t_end
     for png in ("fig5_l0_response.png", "fig6_l0_znorm.png",
                 "fig7_l1_response.png", "fig8_l1_znorm_mu.png"):
         with open(out / png, "rb") as fh:
@@ -44,13 +59,24 @@ def test_main_job_writes_everything(fmu_dir, tmp_path):
 
     rows = parse_table(out / "table_I.md")
     assert [r["l"] for r in rows] == LEVELS
+    late_from = 5.0                                           # the table's "t >= 5 s"
     for r in rows:
         level = float(r["l"])
-        data = np.genfromtxt(out / run.csv_name(level), delimiter=",", names=True)
-        assert float(r["z_track sim"]) == float(f"{data['z_track'][-1]:.6g}")
-        assert float(r["u_total sim"]) == float(f"{data['u_total'][-1]:.1f}")
-        paper_z, paper_u = run.PAPER_TABLE_I[level]
+        ref = reference_loop.simulate(reference_loop.Scenario(l=(level, level)), t_end=STOP,
+                                      record_every=10)         # the CSVs' 10 ms grid
+        z_track, u_total = ref["z_track"], ref["u_total"]
+        z_late = max(row[10] for row in ref["rows"] if row[0] >= late_from - 1e-9)
+        paper_z, paper_u = paper.TABLE_I[level]
+        # each cell is the independent loop's value to the digits printed
+        assert close_to_printed(r["z_track sim"], z_track), (level, r["z_track sim"], z_track)
+        assert close_to_printed(r["u_total sim"], u_total), (level, r["u_total sim"], u_total)
+        assert close_to_printed(r["u_total rel. diff"].rstrip(" %"),
+                                100 * (u_total - paper_u) / paper_u), (level, r)
+        assert close_to_printed(r[f"max ‖z‖ for t ≥ {late_from:g} s"], z_late), (level, r)
+        assert close_to_printed(r["μ (eq. 45)"], paper.mu(level)), (level, r)
         assert float(r["z_track paper (hardware)"]) == paper_z
         assert float(r["u_total paper (hardware)"]) == paper_u
-        rel = float(r["u_total rel. diff"].rstrip(" %")) / 100
-        assert abs(rel - (data["u_total"][-1] - paper_u) / paper_u) <= 5e-5   # printed to 0.01 %
+        # and so is the end of the CSV (written with 10 digits)
+        data = np.genfromtxt(out / run.csv_name(level), delimiter=",", names=True)
+        assert data["z_track"][-1] == pytest.approx(z_track, rel=1e-8)
+        assert data["u_total"][-1] == pytest.approx(u_total, rel=1e-8)

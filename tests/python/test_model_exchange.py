@@ -108,6 +108,9 @@ def test_continuous_mode_without_quantization_matches_reference(plant_fmu, ctrl_
            f"reference box active: {ref['box_active']}")
     assert not stats.terminated and stats.final_time == pytest.approx(CONT_STOP)
     assert stats.time_events == 0 and stats.state_events == 0     # l = 0: nothing to switch
+    # q(u) = u moves with the states: the master's count of input changes between events sees
+    # it at (nearly) every step, so its 0 in the quantized runs below is a measurement
+    assert stats.u_changes_between_events >= 0.9 * stats.steps, stats
     # l = 0: q(u) = u, eq. (8): the applied voltages are the control law
     assert np.abs(r["u1"] - r["u1_unquantized"]).max() < 1e-9, \
         "u1 (q(u1)) does not follow u1_unquantized with l1 = 0 in continuous mode"
@@ -178,13 +181,27 @@ def quantization_checks(r, l=1.0, hysteresis=0.0):
             f"|q(u{k}) - u{k}| = {err} > l/2 + hysteresis/2: a switch was missed"
 
 
+@pytest.mark.parametrize("sample_period", [1e-3, 0.0], ids=["sampled", "continuous"])
+def test_voltages_change_only_at_events(plant_fmu, ctrl_fmu, sample_period):
+    """With l = 1 the plant's voltages are piecewise constant and change at events only: the
+    master compares u1, u2 inside every accepted step with their values after the last event.
+    0.1 s holds 100 samples or 18 switches; the 50 s runs below count too, but with a q(u)
+    that moves inside the steps they slow to a crawl (the solver chases every jump) instead
+    of failing, so this short run is the one that shows such a fault."""
+    _, stats = me_master.run_closed_loop_me(plant_fmu, ctrl_fmu, stop_time=0.1, l=(1.0, 1.0),
+                                            sample_period=sample_period, output_interval=None)
+    assert stats.u_changes_between_events == 0, stats.u_changes_between_events
+    assert stats.time_events + stats.state_events >= 10, stats.summary()
+
+
 def test_paper_scenario_sampled_mode(sampled_paper):
     r, stats = sampled_paper
     report(f"sampled, l = 1, {PAPER_STOP:g} s", stats,
            f"z_track {stats.final['z_track']:.6g}, u_total {stats.final['u_total']:.6g}")
     assert not stats.terminated and stats.final_time == PAPER_STOP
     assert stats.time_events == 50_000 and stats.state_events == 0
-    assert stats.discrete_output_changes == 0
+    # sampled data: the plant's voltages are held from one sample to the next
+    assert stats.u_changes_between_events == 0, stats.u_changes_between_events
     assert stats.wall_time < 120
     quantization_checks(r)
     assert r["time"].size == 50_001
@@ -199,7 +216,8 @@ def test_paper_scenario_continuous_mode(continuous_paper, ctrl_fmu):
            f"level changes seen on the 1 ms grid {switches}")
     assert not stats.terminated and stats.final_time == pytest.approx(PAPER_STOP)
     assert stats.time_events == 0
-    assert stats.discrete_output_changes == 0
+    # q(u) keeps its level between the state events that switch it
+    assert stats.u_changes_between_events == 0, stats.u_changes_between_events
     # every state event switched a level here, so the grid sees at most as many changes, and
     # the storm guard (max_event_rate = 1e5 per second) was far away
     assert 1000 < stats.state_events < 1e5 * PAPER_STOP
