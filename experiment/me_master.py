@@ -21,7 +21,8 @@ master, not the solver, owns the events:
 Coupling order at every evaluation (derivatives, event indicators, events, recording): set time
 and states on both, read the plant outputs x (eq. 1) and set them as the controller inputs
 *first*, then read the controller's u1, u2 (direct feedthrough) and set them on the plant, then
-read derivatives / indicators / outputs. This is the order of experiment/cosim.py.
+read derivatives / indicators / outputs: the main order of experiment/coupling.py's Exchange,
+which, with its Instance wrapper, this master is built on.
 
 Why one-step methods and not CVode (fmpy.sundials.CVodeSolver, BDF): the sampled mode restarts
 the integration every sample period (the plant input jumps). A multistep method restarts at
@@ -30,9 +31,9 @@ sample (1 s of the loop: 0.83 s wall, pitch 5e-8 rad off the CS loop); a one-ste
 restarts with the previous step size and covers a sample in one step: RK45 7 right-hand sides
 (0.18 s), DOP853 13 (0.23 s), both within 3e-13 rad of the CS loop.
 
-Speed: the right-hand side makes 10 FMI calls (5.6 us in all); they go through private ctypes
-prototypes of the FMU libraries that take raw addresses of preallocated buffers (no per-call
-conversion), and their statuses are or-ed and checked once. What remains is scipy's per-step
+Speed: the right-hand side makes 10 FMI calls (5.6 us in all); they go through coupling's raw
+ctypes prototypes (addresses of preallocated buffers, no per-call conversion), and their
+statuses are or-ed and checked once; only a failure is repeated call by call to name it. What remains is scipy's per-step
 overhead (about 60 us) and its solver construction at every restart (about 20 us).
 """
 from __future__ import annotations
@@ -43,23 +44,19 @@ import math
 import os
 import sys
 import time as _time
-from ctypes import CFUNCTYPE, byref, c_double, c_int, c_size_t, c_void_p
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
-from fmpy.fmi2 import (FMU2Model, defaultCallbacks, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE, fmi2EventInfo, fmi2ValueReference)
-from fmpy.logging import addLoggerProxy
 from scipy.integrate import DOP853, RK45
 
-from experiment import cosim
-from experiment.cosim import DEFAULT_OUTPUTS, STATES, VOLTAGES, FMUError, open_fmu
+from experiment import coupling
+from experiment.coupling import (DISCARD, MODEL_EXCHANGE, STATUS, VOLTAGES, WARNING, Buffer,
+                                 Call, FMUError, Instance, checked, open_fmu, run_calls)
+from experiment.cosim import DEFAULT_OUTPUTS
 
 METHODS = {"DOP853": DOP853, "RK45": RK45}
 
-_STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
-OK, DISCARD = 0, 2
 # Default largest step in continuous mode with quantization. With the paper's scenario (l = 1,
 # hysteresis 0.01 V, 10 s) and max_step = inf, 136 of 1887 switches are missed (the indicator
 # dips through zero and back within one long step) and z_track is off by 0.6 %; max_step = 10 ms
@@ -71,127 +68,9 @@ CONTINUOUS_MAX_STEP = 1e-3
 # steps (l = 0, 20 s, rtol 1e-10, the same ODE in scipy): DOP853 3698 rhs, RK45 5354.
 AUTO_RK45_BELOW = 1e-2
 
-# Raw prototypes: component and arrays as plain addresses (ints), so that calls convert nothing.
-_P_SET_TIME = CFUNCTYPE(c_int, c_void_p, c_double)
-_P_ARRAY = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t)            # states, derivatives, ...
-_P_VALUES = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)  # fmi2Get/SetReal
-_P_COMPONENT = CFUNCTYPE(c_int, c_void_p)                             # enter*Mode
-_P_EVENT = CFUNCTYPE(c_int, c_void_p, c_void_p)                       # fmi2NewDiscreteStates
-
 
 class MEError(FMUError):
-    """An FMI call of the Model Exchange loop failed."""
-
-
-class _Buffer:
-    """A ctypes double array, its address and a numpy view of the same memory."""
-
-    def __init__(self, n: int):
-        self.c = (c_double * max(n, 1))()
-        self.addr = ctypes.addressof(self.c)
-        self.np = np.ctypeslib.as_array(self.c)[:n]
-
-
-class _VRs:
-    def __init__(self, refs: Sequence[int]):
-        self.c = (fmi2ValueReference * max(len(refs), 1))(*refs)
-        self.addr = ctypes.addressof(self.c)
-        self.n = len(refs)
-
-
-class MEModel:
-    """One FMU instantiated for Model Exchange, with raw access to its FMI functions.
-
-    The instance is created and brought to Initialization Mode here (setupExperiment, start
-    values, enterInitializationMode); exit_initialization() and the event iteration are the
-    master's job. Messages of the FMU are collected in `messages` (status, category, text).
-    """
-
-    def __init__(self, fmu, start_values: Mapping | None = None, instance_name: str | None = None,
-                 start_time: float = 0.0, stop_time: float | None = None, tolerance=None,
-                 logging_on: bool = False, echo_log: bool = False):
-        self.fmu = open_fmu(fmu)
-        md = self.fmu.model_description
-        if md.modelExchange is None:
-            raise MEError(f"{self.fmu.path} does not provide Model Exchange")
-        self.name = instance_name or md.modelName
-        self.messages: list[tuple[str, str, str]] = []
-        self._echo = echo_log
-        self._instantiated = self._initialized = False
-        self.nx = md.numberOfContinuousStates
-        self.nz = md.numberOfEventIndicators
-        self.state_names = [d.variable.derivative.name for d in md.derivatives]
-        self.needs_completed_step = bool(md.modelExchange.needsCompletedIntegratorStep)
-        self.model = FMU2Model(guid=md.guid, unzipDirectory=self.fmu.unzipdir,
-                               modelIdentifier=md.modelExchange.modelIdentifier,
-                               instanceName=self.name)
-        # our own logger (fmpy's proxy formats the "%s" arguments); the memory callbacks are
-        # fmpy's, though the FMUs declare canNotUseMemoryManagementFunctions
-        self._callbacks = fmi2CallbackFunctions()
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
-        self._callbacks.logger = self._logger
-        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
-        self._callbacks.freeMemory = defaultCallbacks.freeMemory
-        addLoggerProxy(byref(self._callbacks))
-        try:
-            self.model.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
-            self._instantiated = True
-            self.model.setupExperiment(tolerance=tolerance, startTime=start_time,
-                                       stopTime=stop_time)
-            for name, value in (start_values or {}).items():
-                self.set_value(name, value)
-            self.model.enterInitializationMode()
-        except BaseException:
-            self.close()
-            raise
-        comp = self.model.component       # fmpy keeps the c_void_p result: an int
-        self.c = comp if isinstance(comp, int) else ctypes.cast(comp, c_void_p).value
-        dll = self.model.dll
-
-        def raw(proto, name):
-            return proto((name, dll))
-        self.set_time = raw(_P_SET_TIME, "fmi2SetTime")
-        self.set_states = raw(_P_ARRAY, "fmi2SetContinuousStates")
-        self.get_states = raw(_P_ARRAY, "fmi2GetContinuousStates")
-        self.get_derivatives = raw(_P_ARRAY, "fmi2GetDerivatives")
-        self.get_indicators = raw(_P_ARRAY, "fmi2GetEventIndicators")
-        self.get_nominals = raw(_P_ARRAY, "fmi2GetNominalsOfContinuousStates")
-        self.get_real = raw(_P_VALUES, "fmi2GetReal")
-        self.set_real = raw(_P_VALUES, "fmi2SetReal")
-        self.enter_event_mode = raw(_P_COMPONENT, "fmi2EnterEventMode")
-        self.enter_continuous_mode = raw(_P_COMPONENT, "fmi2EnterContinuousTimeMode")
-        self.new_discrete_states = raw(_P_EVENT, "fmi2NewDiscreteStates")
-        self.completed_step = CFUNCTYPE(c_int, c_void_p, c_int, c_void_p, c_void_p)(
-            ("fmi2CompletedIntegratorStep", dll))
-        self.event_info = fmi2EventInfo()
-        self.event_info_addr = ctypes.addressof(self.event_info)
-
-    def _log(self, env, instance_name, status, category, message):
-        text = message.decode("utf-8", "replace") if message else ""
-        cat = category.decode() if category else ""
-        self.messages.append((_STATUS.get(status, str(status)), cat, text))
-        if self._echo:
-            print(f"[{self.name} {_STATUS.get(status, status)}] {text}", file=sys.stderr)
-
-    def vrs(self, names: Sequence[str]) -> _VRs:
-        return _VRs([self.fmu.variable(n).valueReference for n in names])
-
-    def set_value(self, name: str, value):
-        cosim.set_by_type(self.model, self.fmu.variable(name), value)
-
-    def exit_initialization(self):
-        self.model.exitInitializationMode()
-        self._initialized = True
-
-    def fail(self, what: str, status: int) -> MEError:
-        last = next((m[2] for m in reversed(self.messages) if m[0] != "OK"), "")
-        return MEError(f"{self.name}: {what} returned {_STATUS.get(status, status)}"
-                       + (f": {last}" if last else ""))
-
-    def close(self):
-        initialized, instantiated = self._initialized, self._instantiated
-        self._initialized = self._instantiated = False
-        cosim.release(self.model, initialized, instantiated)
+    """The Model Exchange loop cannot go on (the solver failed, event times do not advance)."""
 
 
 @dataclass
@@ -205,9 +84,10 @@ class MEStats:
     rhs_evaluations: int = 0       # evaluations of the coupled right-hand side
     indicator_evaluations: int = 0
     restarts: int = 0              # solver (re)starts: the first and one after every event
-    # accepted steps at whose end the plant's inputs u1, u2 differed from their values after
-    # the last event: 0 when the voltages are piecewise constant (sampled mode, continuous mode
-    # with l > 0), about every step when they are not (continuous mode, l = 0)
+    # accepted steps in which the plant's inputs u1, u2 (as last set, at the step's end or a
+    # grid point inside it) differed from their values after the last event: 0 when the
+    # voltages are piecewise constant (sampled mode, continuous mode with l > 0), about every
+    # step when they are not (continuous mode, l = 0)
     u_changes_between_events: int = 0
     wall_time: float = 0.0
     final_time: float = 0.0
@@ -258,35 +138,44 @@ def _locate(fun, t_lo, z_lo, t_hi, z_hi, changed, ttol):
 
 
 class ClosedLoopME:
-    """Plant and controller coupled as one Model Exchange system (see the module docstring)."""
+    """Plant and controller coupled as one Model Exchange system (see the module docstring):
+    one state vector [plant, controller], the exchange in the main order, events on both."""
 
     def __init__(self, plant_fmu, ctrl_fmu, ctrl_start: Mapping, plant_start: Mapping | None,
                  start_time: float = 0.0, stop_time: float | None = None,
-                 echo_log: bool = False):
+                 echo_log: bool = False, from_plant: Sequence[str] = (),
+                 from_ctrl: Sequence[str] = ()):
         self.plant = self.ctrl = None
-        self.plant = MEModel(plant_fmu, plant_start, "plant", start_time, stop_time,
-                             echo_log=echo_log)
-        self.ctrl = MEModel(ctrl_fmu, ctrl_start, "controller", start_time, stop_time,
-                            echo_log=echo_log)
+        try:
+            self.plant = Instance(plant_fmu, MODEL_EXCHANGE, "plant", echo_log=echo_log)
+            self.plant.initialize(plant_start, start_time, stop_time, exit=False)
+            self.ctrl = Instance(ctrl_fmu, MODEL_EXCHANGE, "controller", echo_log=echo_log)
+            self.ctrl.initialize(ctrl_start, start_time, stop_time, exit=False)
+        except BaseException:
+            self.close()
+            raise
         p, c = self.plant, self.ctrl
         self.models = (p, c)
         self.np_, self.nc = p.nx, c.nx
-        self.nx = p.nx + c.nx
-        self.nz = p.nz + c.nz
-        self.x = _Buffer(self.nx)
-        self.dx = _Buffer(self.nx)
-        self.z = _Buffer(self.nz)
-        self.nominal = _Buffer(self.nx)
-        self.x_c_addr = self.x.addr + 8 * p.nx
-        self.dx_c_addr = self.dx.addr + 8 * p.nx
-        self.z_c_addr = self.z.addr + 8 * p.nz
+        self.nx, self.nz = p.nx + c.nx, p.nz + c.nz
+        self.x, self.dx = Buffer(self.nx), Buffer(self.nx)
+        self.z, self.nominal = Buffer(self.nz), Buffer(self.nx)
+        self.x_c_addr = self.x.addr + 8 * p.nx          # the controller's part of each vector
         self.nom_c_addr = self.nominal.addr + 8 * p.nx
-        # the connections: plant outputs x -> controller inputs; controller u -> plant inputs
-        self.y_out, self.y_in = p.vrs(STATES), c.vrs(STATES)
-        self.u_out, self.u_in = c.vrs(VOLTAGES), p.vrs(VOLTAGES)
-        self.y_buf, self.u_buf = _Buffer(len(STATES)), _Buffer(len(VOLTAGES))
-        self.u_held = np.zeros(len(VOLTAGES))       # u after the last event
-        self._cur_t = None          # (t, y object) last set on the FMUs by the rhs
+        self.exchange = coupling.Exchange(p, c, from_plant, from_ctrl)
+        self.u_held = np.zeros(len(VOLTAGES))           # u after the last event
+        self._set_calls = [
+            Call(p, "fmi2SetContinuousStates", p.set_states, p.c, self.x, p.nx),
+            Call(c, "fmi2SetContinuousStates", c.set_states, c.c, self.x_c_addr, c.nx),
+        ] + self.exchange.main
+        self._derivative_calls = [
+            Call(p, "fmi2GetDerivatives", p.get_derivatives, p.c, self.dx, p.nx),
+            Call(c, "fmi2GetDerivatives", c.get_derivatives, c.c, self.dx.addr + 8 * p.nx, c.nx),
+        ]
+        self._indicator_calls = [
+            Call(m, "fmi2GetEventIndicators", m.get_indicators, m.c, addr, m.nz)
+            for m, addr in ((p, self.z.addr), (c, self.z.addr + 8 * p.nz)) if m.nz]
+        self._cur_t = None          # (t, y object) last set on the FMUs by an evaluation
         self._cur_y = None
         self.stats = MEStats()
 
@@ -295,80 +184,55 @@ class ClosedLoopME:
         """Time and states on both, then x -> controller, u -> plant. Returns or-ed statuses."""
         p, c = self.plant, self.ctrl
         self.x.np[:] = y
-        s = p.set_time(p.c, t) | c.set_time(c.c, t)
-        s |= p.set_states(p.c, self.x.addr, self.np_) | c.set_states(c.c, self.x_c_addr, self.nc)
-        s |= p.get_real(p.c, self.y_out.addr, self.y_out.n, self.y_buf.addr)
-        s |= c.set_real(c.c, self.y_in.addr, self.y_in.n, self.y_buf.addr)
-        s |= c.get_real(c.c, self.u_out.addr, self.u_out.n, self.u_buf.addr)
-        s |= p.set_real(p.c, self.u_in.addr, self.u_in.n, self.u_buf.addr)
+        s = p.set_time(p.c, t) | c.set_time(c.c, t) | run_calls(self._set_calls)
         self._cur_t, self._cur_y = t, y
         return s
 
+    def forget(self):
+        """The FMUs no longer hold what an evaluation set (an event, a recording between)."""
+        self._cur_t = self._cur_y = None
+
+    def set_checked(self, t, y, what: str):
+        if self._set(t, y) > WARNING:
+            self._diagnose(t, y, what)
+
     def rhs(self, t, y):
-        p, c = self.plant, self.ctrl
-        s = self._set(t, y)
-        s |= p.get_derivatives(p.c, self.dx.addr, self.np_)
-        s |= c.get_derivatives(c.c, self.dx_c_addr, self.nc)
+        s = self._set(t, y) | run_calls(self._derivative_calls)
         self.stats.rhs_evaluations += 1
-        if s > 1:                   # or-ed statuses: anything but OK and Warning
-            self._diagnose(t, y, "evaluating the derivatives")
+        if s > WARNING:
+            self._diagnose(t, y, "evaluating the derivatives", self._derivative_calls)
         return self.dx.np.copy()
 
     def indicators(self, t, y) -> np.ndarray:
-        p, c = self.plant, self.ctrl
         s = 0
         if not (t == self._cur_t and y is self._cur_y):
             s = self._set(t, y)
-        if p.nz:
-            s |= p.get_indicators(p.c, self.z.addr, p.nz)
-        if c.nz:
-            s |= c.get_indicators(c.c, self.z_c_addr, c.nz)
+        s |= run_calls(self._indicator_calls)
         self.stats.indicator_evaluations += 1
-        if s > 1:
-            self._diagnose(t, y, "evaluating the event indicators")
+        if s > WARNING:
+            self._diagnose(t, y, "evaluating the event indicators", self._indicator_calls)
         return self.z.np.copy()
 
-    def _diagnose(self, t, y, what):
+    def _diagnose(self, t, y, what: str, then: Sequence[Call] = ()):
         """Some call of an evaluation did not return fmi2OK: redo it call by call to name it."""
-        p, c = self.plant, self.ctrl
         self.x.np[:] = y
-        calls = [
-            (p, "fmi2SetTime", lambda: p.set_time(p.c, t)),
-            (c, "fmi2SetTime", lambda: c.set_time(c.c, t)),
-            (p, "fmi2SetContinuousStates", lambda: p.set_states(p.c, self.x.addr, self.np_)),
-            (c, "fmi2SetContinuousStates", lambda: c.set_states(c.c, self.x_c_addr, self.nc)),
-            (p, "fmi2GetReal(outputs)", lambda: p.get_real(p.c, self.y_out.addr, self.y_out.n,
-                                                           self.y_buf.addr)),
-            (c, "fmi2SetReal(inputs)", lambda: c.set_real(c.c, self.y_in.addr, self.y_in.n,
-                                                          self.y_buf.addr)),
-            (c, "fmi2GetReal(u)", lambda: c.get_real(c.c, self.u_out.addr, self.u_out.n,
-                                                     self.u_buf.addr)),
-            (p, "fmi2SetReal(u)", lambda: p.set_real(p.c, self.u_in.addr, self.u_in.n,
-                                                     self.u_buf.addr)),
-            (p, "fmi2GetDerivatives", lambda: p.get_derivatives(p.c, self.dx.addr, self.np_)),
-            (c, "fmi2GetDerivatives", lambda: c.get_derivatives(c.c, self.dx_c_addr, self.nc)),
-        ]
-        for m, name, call in calls:
-            st = call()
-            if st > 1:
-                raise m.fail(f"{name} at t = {t!r} ({what})", st)
+        context = f" at t = {t!r} ({what})"
+        for m in self.models:
+            m.check(m.set_time(m.c, t), "fmi2SetTime" + context)
+        checked(self._set_calls + list(then), context)
         raise MEError(f"a call failed while {what} at t = {t!r}, but not when repeated")
-
-    def _check(self, model: MEModel, what: str, status: int):
-        if status > 1:              # fmi2OK and fmi2Warning go on
-            raise model.fail(what, status)
 
     def read_states(self):
         p, c = self.plant, self.ctrl
-        self._check(p, "fmi2GetContinuousStates", p.get_states(p.c, self.x.addr, self.np_))
-        self._check(c, "fmi2GetContinuousStates", c.get_states(c.c, self.x_c_addr, self.nc))
-        self._cur_t = self._cur_y = None
+        p.check(p.get_states(p.c, self.x.addr, self.np_), "fmi2GetContinuousStates")
+        c.check(c.get_states(c.c, self.x_c_addr, self.nc), "fmi2GetContinuousStates")
+        self.forget()
         return self.x.np.copy()
 
     def read_nominals(self):
         p, c = self.plant, self.ctrl
-        self._check(p, "fmi2GetNominals", p.get_nominals(p.c, self.nominal.addr, self.np_))
-        self._check(c, "fmi2GetNominals", c.get_nominals(c.c, self.nom_c_addr, self.nc))
+        p.check(p.get_nominals(p.c, self.nominal.addr, self.np_), "fmi2GetNominals")
+        c.check(c.get_nominals(c.c, self.nom_c_addr, self.nc), "fmi2GetNominals")
         return self.nominal.np.copy()
 
     # --- events --------------------------------------------------------------------------
@@ -376,50 +240,38 @@ class ClosedLoopME:
         """fmi2NewDiscreteStates on both, with the exchanged values propagated, until no one
         needs another iteration and nothing exchanged changed. Returns (states_changed,
         nominals_changed, next_event_time or None, termination message or None)."""
-        p, c = self.plant, self.ctrl
+        p, c, ex = self.plant, self.ctrl, self.exchange
         states_changed = nominals_changed = False
         t = float(t)
         for _ in range(max_iterations):
             # x -> controller first, then the controller's event update, then u -> plant
-            self._check(p, "fmi2GetReal(outputs)",
-                        p.get_real(p.c, self.y_out.addr, self.y_out.n, self.y_buf.addr))
-            self._check(c, "fmi2SetReal(inputs)",
-                        c.set_real(c.c, self.y_in.addr, self.y_in.n, self.y_buf.addr))
+            checked(ex.to_controller)
             needed = False
             next_times = []
-            for m in (c, p):
-                if m is p:
-                    self._check(c, "fmi2GetReal(u)",
-                                c.get_real(c.c, self.u_out.addr, self.u_out.n, self.u_buf.addr))
-                    self._check(p, "fmi2SetReal(u)",
-                                p.set_real(p.c, self.u_in.addr, self.u_in.n, self.u_buf.addr))
+            for m, inputs in ((c, ()), (p, ex.to_plant)):
+                checked(inputs)
                 st = m.new_discrete_states(m.c, m.event_info_addr)
                 if m is c:
                     self.stats.event_iterations += 1
                 info = m.event_info
-                if st == DISCARD or (st <= 1 and info.terminateSimulation):
-                    last = next((x[2] for x in reversed(m.messages) if x[0] != "OK"), "")
+                if st == DISCARD or (st <= WARNING and info.terminateSimulation):
+                    last = m.last_message()
                     return (states_changed, nominals_changed, None,
                             f"{m.name}: fmi2NewDiscreteStates(t = {t!r}) returned "
-                            f"{_STATUS.get(st, st)} with terminateSimulation = "
+                            f"{STATUS.get(st, st)} with terminateSimulation = "
                             f"{bool(info.terminateSimulation)}" + (f": {last}" if last else ""))
-                if st > 1:
-                    raise m.fail(f"fmi2NewDiscreteStates(t = {t!r})", st)
+                m.check(st, f"fmi2NewDiscreteStates(t = {t!r})")
                 needed |= bool(info.newDiscreteStatesNeeded)
                 states_changed |= bool(info.valuesOfContinuousStatesChanged)
                 nominals_changed |= bool(info.nominalsOfContinuousStatesChanged)
                 if info.nextEventTimeDefined:
                     next_times.append(info.nextEventTime)
             # did an exchanged value change during this iteration?
-            y_before = self.y_buf.np.copy()
-            self._check(p, "fmi2GetReal(outputs)",
-                        p.get_real(p.c, self.y_out.addr, self.y_out.n, self.y_buf.addr))
-            u_before = self.u_buf.np.copy()
-            self._check(c, "fmi2GetReal(u)",
-                        c.get_real(c.c, self.u_out.addr, self.u_out.n, self.u_buf.addr))
-            if not needed and np.array_equal(y_before, self.y_buf.np) \
-                    and np.array_equal(u_before, self.u_buf.np):
-                self.u_held[:] = self.u_buf.np
+            x_before, u_before = ex.x_values.copy(), ex.u_values.copy()
+            checked(ex.read)
+            if not needed and np.array_equal(x_before, ex.x_values) \
+                    and np.array_equal(u_before, ex.u_values):
+                self.u_held[:] = ex.u_values
                 return (states_changed, nominals_changed,
                         min(next_times) if next_times else None, None)
         raise MEError(f"the event iteration at t = {t!r} did not converge in "
@@ -427,11 +279,11 @@ class ClosedLoopME:
 
     def enter_event_mode(self):
         for m in self.models:
-            self._check(m, "fmi2EnterEventMode", m.enter_event_mode(m.c))
+            m.check(m.enter_event_mode(m.c), "fmi2EnterEventMode")
 
     def enter_continuous_mode(self):
         for m in self.models:
-            self._check(m, "fmi2EnterContinuousTimeMode", m.enter_continuous_mode(m.c))
+            m.check(m.enter_continuous_mode(m.c), "fmi2EnterContinuousTimeMode")
 
     def completed_integrator_step(self) -> tuple[bool, bool]:
         enter = ctypes.c_int(0)
@@ -439,9 +291,8 @@ class ClosedLoopME:
         step_event = terminate = False
         for m in self.models:
             if m.needs_completed_step:
-                self._check(m, "fmi2CompletedIntegratorStep",
-                            m.completed_step(m.c, 1, ctypes.addressof(enter),
-                                             ctypes.addressof(term)))
+                m.check(m.completed_step(m.c, 1, ctypes.addressof(enter), ctypes.addressof(term)),
+                        "fmi2CompletedIntegratorStep")
                 step_event |= bool(enter.value)
                 terminate |= bool(term.value)
         return step_event, terminate
@@ -450,6 +301,236 @@ class ClosedLoopME:
         for m in (self.ctrl, self.plant):
             if m is not None:
                 m.close()
+
+
+def _positive(z):
+    """The domain of each indicator, z > 0 versus z <= 0 (FMI 2.0 section 3.1)."""
+    return z > 0.0
+
+
+class _Run:
+    """One run of run_closed_loop_me in named steps: start (leave initialization, the initial
+    event), then, until the stop time, integrate (one solver run up to the next time event, a
+    state event or the stop time) and event; where the integration is (t, y, the indicators z,
+    the next time event) and what is recorded live here."""
+
+    def __init__(self, loop: ClosedLoopME, method, rtol: float, atol_scale: float | None,
+                 max_step: float, t0: float, t_end: float, output_interval: float | None,
+                 record_events: bool, progress, recorder: coupling.Recorder):
+        self.loop, self.stats, self.recorder = loop, loop.stats, recorder
+        self.method, self.rtol, self.atol_scale, self.max_step = method, rtol, atol_scale, max_step
+        self.t0, self.t_end = t0, t_end
+        self.eps_t = 1e-12 * max(1.0, abs(t_end))   # times closer than this are the same instant
+        self.output_interval, self.record_events = output_interval, record_events
+        self.progress = progress
+        self.tick = max(t_end / 100.0, 1e-300)
+        self.next_tick = t0 + self.tick
+        self.grid_k = 0
+        self.t, self.y, self.z = t0, None, None
+        self.atol = None
+        self.h_next = None
+        self.next_event = None
+
+    def _atol(self, nominals):
+        return self.rtol * (1.0 if self.atol_scale is None else self.atol_scale) * np.abs(nominals)
+
+    # --- recording -----------------------------------------------------------------------
+    def record(self, t):
+        """The FMUs hold the values at t: read the recorded ones."""
+        checked(self.loop.exchange.read_recording, f" at t = {t!r} (recording)")
+        self.recorder.add(t)
+
+    def record_at(self, t, y):
+        """Record at an instant inside a step (continuous time mode, dense output)."""
+        self.loop.set_checked(t, y, "recording")
+        self.record(t)
+        self.loop.forget()
+
+    def grid_time(self) -> float:
+        return self.t0 + self.grid_k * self.output_interval
+
+    def on_grid(self, t) -> bool:
+        return self.output_interval is not None and abs(self.grid_time() - t) <= self.eps_t
+
+    def record_grid(self, solver, until: float, dense):
+        """The grid points of the step just taken before `until`, on its dense output (made
+        here if not yet). Returns the dense output."""
+        while self.grid_time() < until - self.eps_t:
+            tg = self.grid_time()
+            if dense is None:
+                dense = solver.dense_output()
+            self.record_at(tg, dense(tg))
+            self.grid_k += 1
+        return dense
+
+    # --- the steps of a run --------------------------------------------------------------
+    def start(self) -> str | None:
+        """Leave initialization (FMI 2.0, 3.2.3): the controller's inputs from the plant's
+        initial outputs and the plant's u from those, exit, the initial event iteration,
+        continuous time mode, the first recording. Returns the termination an FMU asked for."""
+        loop = self.loop
+        checked(loop.exchange.main)
+        for m in loop.models:
+            m.exit_initialization()
+        _, _, self.next_event, term = loop.event_iteration(self.t0)
+        if term:
+            self.y = loop.read_states()
+            return term
+        loop.enter_continuous_mode()
+        self.y = loop.read_states()
+        self.atol = self._atol(loop.read_nominals())
+        if self.output_interval is not None:
+            self.record(self.t)             # post-initialization values at t0
+            self.grid_k = 1
+        elif self.record_events:
+            self.record(self.t)
+        self.z = loop.indicators(self.t, self.y) if loop.nz else None
+        return None
+
+    def integrate(self, t_bound: float) -> bool:
+        """Integrate from t towards t_bound. Returns True where it stopped at a state event (or
+        a step event); stats.terminated where an FMU asked to terminate."""
+        if t_bound - self.t <= self.eps_t:
+            self.t = t_bound          # a state event a hair before the time event: no step
+            return False
+        first = None if self.h_next is None else min(self.h_next, t_bound - self.t)
+        solver = self.method(self.loop.rhs, self.t, self.y, t_bound, rtol=self.rtol,
+                             atol=self.atol, max_step=self.max_step, first_step=first)
+        self.stats.restarts += 1
+        z_dom = _positive(self.z) if self.z is not None else None
+        stop = None
+        while solver.status == "running" and stop is None:
+            msg = solver.step()
+            if solver.status == "failed":
+                raise MEError(f"{self.method.__name__} failed at t = {solver.t!r}: {msg}")
+            self.stats.steps += 1
+            stop = self._after_step(solver, z_dom)
+        if stop == "terminate":
+            return False
+        self.h_next = solver.h_abs if solver.h_abs > 0 else self.h_next
+        if stop is None:
+            self.t, self.y = solver.t, solver.y.copy()
+        return stop == "event"
+
+    def _after_step(self, solver, z_dom) -> str | None:
+        """An accepted step: a located indicator crossing, the grid points inside, the FMUs'
+        completed-step call. Returns "event" or "terminate" where the integration stops."""
+        loop, stats = self.loop, self.stats
+        t_old, t_new = solver.t_old, solver.t
+        dense = t_hit = None
+        if loop.nz:
+            z_new = loop.indicators(t_new, solver.y)
+            if (_positive(z_new) != z_dom).any():
+                dense = solver.dense_output()
+                t_hit, z_hit = _locate(lambda tt: loop.indicators(tt, dense(tt)), t_old, self.z,
+                                       t_new, z_new, lambda zz: _positive(zz) != z_dom,
+                                       1e-12 * max(1.0, abs(t_new)))
+            self.z = z_new
+        if self.output_interval is not None:
+            dense = self.record_grid(solver, t_new if t_hit is None else t_hit, dense)
+        if t_hit is not None:
+            self.t, self.z = t_hit, z_hit
+            self.y = dense(t_hit) if t_hit != t_new else solver.y.copy()
+            return "event"
+        step_event, terminate = loop.completed_integrator_step()
+        if terminate or step_event:          # a step event is handled like a state event
+            self.t, self.y = t_new, solver.y.copy()
+            if terminate:
+                stats.terminated = True
+                stats.termination = "fmi2CompletedIntegratorStep: terminateSimulation"
+            return "terminate" if terminate else "event"
+        # u1, u2 as the plant last got them, inside (t_old, t_new]: at t_new (these pairs end
+        # a step with a rhs there) or at a grid point
+        if not np.array_equal(loop.exchange.u_values, loop.u_held):
+            stats.u_changes_between_events += 1
+        if self.progress is not None and t_new >= self.next_tick:
+            self.progress((t_new - self.t0) / (self.t_end - self.t0))
+            self.next_tick = t_new + self.tick
+        return None
+
+    def event(self, after_time_event: bool) -> str | None:
+        """An event at t: event mode on both and the event iteration, back to continuous time
+        mode, the values after it recorded where asked. Returns the termination an FMU asked
+        for."""
+        loop, t = self.loop, self.t
+        loop.set_checked(t, self.y, "entering the event")
+        loop.enter_event_mode()
+        states_changed, nominals_changed, next_event, why = loop.event_iteration(t)
+        if why:
+            return why
+        loop.enter_continuous_mode()
+        if states_changed:
+            self.y = loop.read_states()
+        if nominals_changed:
+            self.atol = self._atol(loop.read_nominals())
+        loop.forget()
+        if loop.nz:
+            self.z = loop.indicators(t, self.y)
+        # the FMUs hold (t, y) and the values after the event: record those, as a CS master
+        # records after setting the inputs at a communication point
+        if self.on_grid(t):
+            self.record(t)
+            self.grid_k += 1
+        elif self.record_events:
+            self.record(t)
+        if after_time_event and next_event is not None and next_event <= t + self.eps_t:
+            raise MEError(f"after the time event at t = {t!r} the next event time "
+                          f"{next_event!r} is not later (FMI 2.0: nextEventTime > time)")
+        self.next_event = next_event
+        return None
+
+    def run(self):
+        stats = self.stats
+        term = self.start()
+        while not term and self.t < self.t_end - self.eps_t:
+            # integrate to the earliest of: the next time event, the stop time
+            t_bound, is_time_event = self.t_end, False
+            if self.next_event is not None and self.next_event < self.t_end + self.eps_t:
+                if self.next_event <= self.t - self.eps_t:
+                    raise MEError(f"nextEventTime {self.next_event!r} is before t = {self.t!r}")
+                t_bound, is_time_event = min(self.next_event, self.t_end), True
+            state_event = self.integrate(t_bound)
+            if stats.terminated:
+                return
+            if state_event:
+                stats.state_events += 1
+            elif is_time_event and abs(self.t - self.next_event) <= self.eps_t:
+                stats.time_events += 1
+            else:                         # the stop time, no event there
+                break
+            term = self.event(after_time_event=not state_event)
+        if term:
+            stats.terminated, stats.termination = True, term
+            return
+        # the stop time is always recorded (like cosim.run_closed_loop's last point)
+        last = self.recorder.last_time()
+        if (self.output_interval is not None or self.record_events) \
+                and (last is None or last < self.t - self.eps_t):
+            self.record_at(self.t, self.y)
+
+
+def _controller_start(l, sample_period, hysteresis, max_event_rate, params) -> dict:
+    start = {"l1": float(l[0]), "l2": float(l[1])}
+    for name, value in (("sample_period", sample_period), ("quantizer_hysteresis", hysteresis),
+                        ("max_event_rate", max_event_rate)):
+        if value is not None:
+            start[name] = float(value)
+    start.update(params or {})
+    return start
+
+
+def _solver_settings(ctrl: coupling.ExtractedFMU, ctrl_start: Mapping, method: str,
+                     max_step: float | None) -> tuple[str, str, float]:
+    """(mode, method, max_step) with the defaults of run_closed_loop_me filled in."""
+    period = ctrl_start.get("sample_period", ctrl.start("sample_period"))
+    mode = "sampled" if period and period > 0 else "continuous"
+    if max_step is None:
+        quantized = any(ctrl_start.get(k, ctrl.start(k)) for k in ("l1", "l2"))
+        max_step = CONTINUOUS_MAX_STEP if mode == "continuous" and quantized else math.inf
+    if method == "auto":
+        bound = min(max_step, period if mode == "sampled" else math.inf)
+        method = "RK45" if bound <= AUTO_RK45_BELOW else "DOP853"
+    return mode, method, max_step
 
 
 def run_closed_loop_me(plant_fmu, ctrl_fmu, stop_time: float = 50.0,
@@ -490,245 +571,31 @@ def run_closed_loop_me(plant_fmu, ctrl_fmu, stop_time: float = 50.0,
     """
     wall0 = _time.perf_counter()
     plant_x, ctrl_x = open_fmu(plant_fmu), open_fmu(ctrl_fmu)
-    from_plant, from_ctrl = cosim.recording_plan(plant_x, ctrl_x, outputs)
-    ctrl_start = {"l1": float(l[0]), "l2": float(l[1])}
-    if sample_period is not None:
-        ctrl_start["sample_period"] = float(sample_period)
-    if hysteresis is not None:
-        ctrl_start["quantizer_hysteresis"] = float(hysteresis)
-    if max_event_rate is not None:
-        ctrl_start["max_event_rate"] = float(max_event_rate)
-    ctrl_start.update(params or {})
+    from_plant, from_ctrl = coupling.recording_plan(plant_x, ctrl_x, outputs)
+    ctrl_start = _controller_start(l, sample_period, hysteresis, max_event_rate, params)
     t0, t_end = 0.0, float(stop_time)
-    eps_t = 1e-12 * max(1.0, abs(t_end))       # times closer than this are the same instant
-
-    rows: list[np.ndarray] = []
     loop = None
     try:
-        loop = ClosedLoopME(plant_x, ctrl_x, ctrl_start, plant_params, t0, t_end, echo_log)
+        loop = ClosedLoopME(plant_x, ctrl_x, ctrl_start, plant_params, t0, t_end, echo_log,
+                            from_plant, from_ctrl)
         stats = loop.stats
-        p, c = loop.plant, loop.ctrl
-        mode = ctrl_start.get("sample_period", ctrl_x.start("sample_period"))
-        stats.mode = "sampled" if mode and mode > 0 else "continuous"
-        if max_step is None:
-            quantized = any(ctrl_start.get(k, ctrl_x.start(k)) for k in ("l1", "l2"))
-            max_step = CONTINUOUS_MAX_STEP if stats.mode == "continuous" and quantized \
-                else math.inf
-        if method == "auto":
-            bound = min(max_step, mode if stats.mode == "sampled" else math.inf)
-            method = "RK45" if bound <= AUTO_RK45_BELOW else "DOP853"
-        stats.method = method
-        method = METHODS[method]
-        rec_p, rec_c = p.vrs(from_plant), c.vrs(from_ctrl)
-        rec_pb, rec_cb = _Buffer(rec_p.n), _Buffer(rec_c.n)
-        ncol = 1 + rec_p.n + rec_c.n
-
-        def record(t):
-            s = 0
-            if rec_p.n:
-                s |= p.get_real(p.c, rec_p.addr, rec_p.n, rec_pb.addr)
-            if rec_c.n:
-                s |= c.get_real(c.c, rec_c.addr, rec_c.n, rec_cb.addr)
-            if s > 1:
-                raise MEError(f"fmi2GetReal of the recorded variables failed at t = {t!r}")
-            row = np.empty(ncol)
-            row[0] = t
-            row[1:1 + rec_p.n] = rec_pb.np
-            row[1 + rec_p.n:] = rec_cb.np
-            rows.append(row)
-
-        def record_at(t, y):
-            """Record at an instant inside a step (continuous time mode, dense output)."""
-            s = loop._set(t, y)
-            if s > 1:
-                loop._diagnose(t, y, "recording")
-            record(t)
-            loop._cur_t = loop._cur_y = None
-
-        # --- initialization (FMI 2.0, 3.2.3): start values were set, now exit and iterate --
-        # inputs of the controller from the plant's initial outputs before leaving
-        # initialization, then the event iteration of the initial event mode.
-        st = p.get_real(p.c, loop.y_out.addr, loop.y_out.n, loop.y_buf.addr)
-        loop._check(p, "fmi2GetReal(outputs)", st)
-        loop._check(c, "fmi2SetReal(inputs)",
-                    c.set_real(c.c, loop.y_in.addr, loop.y_in.n, loop.y_buf.addr))
-        loop._check(c, "fmi2GetReal(u)",
-                    c.get_real(c.c, loop.u_out.addr, loop.u_out.n, loop.u_buf.addr))
-        loop._check(p, "fmi2SetReal(u)",
-                    p.set_real(p.c, loop.u_in.addr, loop.u_in.n, loop.u_buf.addr))
-        for m in (p, c):
-            m.exit_initialization()
-        _, _, next_event, term = loop.event_iteration(t0)
-        if term:
-            stats.terminated, stats.termination = True, term
-            return _finish(rows, from_plant, from_ctrl, stats, loop, wall0, t0,
-                           loop.read_states())
-        loop.enter_continuous_mode()
-        y = loop.read_states()
-        nominal = loop.read_nominals()
-        atol = rtol * (1.0 if atol_scale is None else atol_scale) * np.abs(nominal)
-        t = t0
-
-        grid_k = 0
-        def grid_time(k):
-            return t0 + k * output_interval
-        if output_interval is not None:
-            record(t)                       # post-initialization values at t0
-            grid_k = 1
-        elif record_events:
-            record(t)
-
-        z = loop.indicators(t, y) if loop.nz else None
-        h_next = None
-        tick = max(t_end / 100.0, 1e-300)
-        next_tick = t0 + tick
-
-        def positive(zz):
-            return zz > 0.0
-
-        def on_grid(tt):
-            return output_interval is not None and abs(grid_time(grid_k) - tt) <= eps_t
-
-        def event(tt, yy):
-            """An event at tt with the states yy: FMI 2.0 event mode on both and the event
-            iteration. Returns (states after the event, next event time, termination)."""
-            nonlocal atol, z, grid_k
-            if loop._set(tt, yy) > 1:
-                loop._diagnose(tt, yy, "entering the event")
-            loop.enter_event_mode()
-            states_changed, nominals_changed, nxt, why = loop.event_iteration(tt)
-            if why:
-                return yy, None, why
-            loop.enter_continuous_mode()
-            if states_changed:
-                yy = loop.read_states()
-            if nominals_changed:
-                atol = rtol * (1.0 if atol_scale is None else atol_scale) * \
-                    np.abs(loop.read_nominals())
-            loop._cur_t = loop._cur_y = None
-            if loop.nz:
-                z = loop.indicators(tt, yy)
-            # the FMUs hold (tt, yy) and the values after the event: record those, as a CS
-            # master records after setting the inputs at a communication point
-            if on_grid(tt):
-                record(tt)
-                grid_k += 1
-            elif record_events:
-                record(tt)
-            return yy, nxt, None
-
-        while t < t_end - eps_t:
-            # integrate to the earliest of: the next time event, the stop time
-            t_bound, is_time_event = t_end, False
-            if next_event is not None and next_event < t_end + eps_t:
-                if next_event <= t - eps_t:
-                    raise MEError(f"nextEventTime {next_event!r} is before t = {t!r}")
-                t_bound, is_time_event = min(next_event, t_end), True
-            state_event = False
-            if t_bound - t <= eps_t:
-                t = t_bound          # a state event a hair before the time event: no step
-            else:
-                first = None if h_next is None else min(h_next, t_bound - t)
-                solver = method(loop.rhs, t, y, t_bound, rtol=rtol, atol=atol,
-                                max_step=max_step, first_step=first)
-                stats.restarts += 1
-                z_dom = positive(z) if z is not None else None
-                while solver.status == "running":
-                    msg = solver.step()
-                    if solver.status == "failed":
-                        raise MEError(f"{method.__name__} failed at t = {solver.t!r}: {msg}")
-                    stats.steps += 1
-                    t_old, t_new = solver.t_old, solver.t
-                    dense = t_hit = None
-                    if loop.nz:
-                        z_new = loop.indicators(t_new, solver.y)
-                        if (positive(z_new) != z_dom).any():
-                            dense = solver.dense_output()
-
-                            def z_at(tt):
-                                return loop.indicators(tt, dense(tt))
-                            t_hit, z_hit = _locate(z_at, t_old, z, t_new, z_new,
-                                                   lambda zz: positive(zz) != z_dom,
-                                                   1e-12 * max(1.0, abs(t_new)))
-                        z = z_new
-                    # grid points inside (t_old, min(t_new, t_hit)): on the dense output
-                    if output_interval is not None:
-                        t_rec = t_new if t_hit is None else t_hit
-                        while grid_time(grid_k) < t_rec - eps_t:
-                            tg = grid_time(grid_k)
-                            if dense is None:
-                                dense = solver.dense_output()
-                            record_at(tg, dense(tg))
-                            grid_k += 1
-                    if t_hit is not None:
-                        t, z = t_hit, z_hit
-                        y = dense(t_hit) if t_hit != t_new else solver.y.copy()
-                        state_event = True
-                        break
-                    step_event, terminate = loop.completed_integrator_step()
-                    if terminate:
-                        stats.terminated = True
-                        stats.termination = "fmi2CompletedIntegratorStep: terminateSimulation"
-                        t, y = t_new, solver.y.copy()
-                        break
-                    if step_event:        # a step event is handled like a state event
-                        t, y, state_event = t_new, solver.y.copy(), True
-                        break
-                    # u1, u2 as the plant last got them, inside (t_old, t_new]: at t_new
-                    # (these pairs end a step with a rhs there) or at a grid point
-                    if not np.array_equal(loop.u_buf.np, loop.u_held):
-                        stats.u_changes_between_events += 1
-                    if progress is not None and t_new >= next_tick:
-                        progress((t_new - t0) / (t_end - t0))
-                        next_tick = t_new + tick
-                if stats.terminated:
-                    break
-                h_next = solver.h_abs if solver.h_abs > 0 else h_next
-                if not state_event:
-                    t, y = solver.t, solver.y.copy()
-            if state_event:
-                stats.state_events += 1
-            elif is_time_event and abs(t - next_event) <= eps_t:
-                stats.time_events += 1
-            else:                         # the stop time, no event there
-                break
-            was_time_event = not state_event
-            y, next_event, term = event(t, y)
-            if term:
-                stats.terminated, stats.termination = True, term
-                break
-            if was_time_event and next_event is not None and next_event <= t + eps_t:
-                raise MEError(f"after the time event at t = {t!r} the next event time "
-                              f"{next_event!r} is not later (FMI 2.0: nextEventTime > time)")
-        # the stop time is always recorded (like cosim.run_closed_loop's last point)
-        if not stats.terminated and (output_interval is not None or record_events) \
-                and (not rows or rows[-1][0] < t - eps_t):
-            record_at(t, y)
-        stats.final_time = t
-        return _finish(rows, from_plant, from_ctrl, stats, loop, wall0, t, y)
+        stats.mode, stats.method, max_step = _solver_settings(ctrl_x, ctrl_start, method,
+                                                              max_step)
+        rows = 2 + int((t_end - t0) / output_interval) if output_interval else 1024
+        recorder = coupling.Recorder(loop.exchange, from_plant, from_ctrl, capacity=rows)
+        run = _Run(loop, METHODS[stats.method], rtol, atol_scale, max_step, t0, t_end,
+                   output_interval, record_events, progress, recorder)
+        run.run()
+        stats.final_time = run.t
+        stats.final = dict(zip(loop.plant.state_names + loop.ctrl.state_names,
+                               map(float, run.y)))
+        stats.wall_time = _time.perf_counter() - wall0
+        return recorder.table(), stats
     finally:
         if loop is not None:
             loop.close()
         if progress is not None:
             progress(1.0)
-
-
-def _finish(rows, from_plant, from_ctrl, stats, loop, wall0, t, y):
-    """The recording as a table; the final time and the master's state vector y there."""
-    stats.final_time = t
-    names = loop.plant.state_names + loop.ctrl.state_names
-    stats.final = dict(zip(names, map(float, y)))
-    stats.wall_time = _time.perf_counter() - wall0
-    cols = ["time"] + from_plant + from_ctrl
-    data = np.array(rows) if rows else np.empty((0, len(cols)))
-    return cosim._table(cols, data), stats
-
-
-def _write_csv(path: str, result: np.ndarray):
-    names = result.dtype.names
-    data = np.column_stack([result[n] for n in names]) if len(result) else \
-        np.empty((0, len(names)))
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.12g")
 
 
 def main(argv=None) -> int:
@@ -754,7 +621,8 @@ def main(argv=None) -> int:
     ap.add_argument("--log", action="store_true", help="echo the FMUs' messages")
     a = ap.parse_args(argv)
     r, stats = run_closed_loop_me(
-        os.path.join(a.fmu_dir, cosim.PLANT_FILE), os.path.join(a.fmu_dir, cosim.CONTROLLER_FILE),
+        os.path.join(a.fmu_dir, coupling.PLANT_FILE),
+        os.path.join(a.fmu_dir, coupling.CONTROLLER_FILE),
         stop_time=a.stop_time, l=(a.l, a.l),
         sample_period=a.sample_period if a.mode == "sampled" else 0.0,
         hysteresis=a.hysteresis, max_event_rate=a.max_event_rate, rtol=a.rtol, method=a.method,
@@ -766,7 +634,7 @@ def main(argv=None) -> int:
         print(f"final: z_track = {f['z_track']:.9g} rad^2 s, u_total = {f['u_total']:.9g} V^2 s, "
               f"pitch = {f['pitch']:.9g} rad, yaw = {f['yaw']:.9g} rad")
     if a.out:
-        _write_csv(a.out, r)
+        coupling.write_csv(a.out, r, digits=12)
         print(f"wrote {a.out} ({len(r)} rows)")
     return 2 if stats.terminated else 0
 

@@ -24,7 +24,7 @@ import numpy as np
 if __package__ in (None, ""):              # run as a script: make `experiment` importable
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from experiment import cosim  # noqa: E402
+from experiment import cosim, coupling  # noqa: E402
 
 # Table I of the paper, measured on the Quanser Aero (not simulated): l -> (z_track, u_total)
 PAPER_TABLE_I = {0.0: (0.0110, 6429.0), 0.1: (0.0116, 6444.0), 0.5: (0.0114, 6365.0),
@@ -58,12 +58,6 @@ class Progress:
         elif pct // 10 > old // 10:
             self.stream.write(f"l={level:g}: {pct}%\n")
         self.stream.flush()
-
-
-def write_csv(path: str, result: np.ndarray):
-    names = result.dtype.names
-    data = np.column_stack([result[n] for n in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
 
 
 def table_rows(results: dict) -> list[dict]:
@@ -202,7 +196,7 @@ def main(argv=None) -> int:
     written = []
     for level, r in results.items():
         path = os.path.join(a.out, csv_name(level))
-        write_csv(path, r)
+        coupling.write_csv(path, r, digits=10)
         written.append(path)
     for level, (resp, znorm, (fa, fb), with_mu) in FIGURES.items():
         if level not in results:

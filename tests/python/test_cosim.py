@@ -5,27 +5,27 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from experiment import cosim
+from experiment import cosim, coupling
 
 
 def test_error_status_raises(plant_fmu):
-    with cosim.Slave(plant_fmu) as s:
+    with coupling.slave(plant_fmu) as s:
         s.step(0.0, 0.01)
-        with pytest.raises(cosim.FMUError, match="fmi2DoStep.*Error"):
+        with pytest.raises(coupling.FMUError, match="fmi2DoStep.*Error"):
             s.step(0.5, 0.01)           # not the instance's time: the FMU must refuse
 
 
 def test_unknown_name_is_reported(plant_fmu, ctrl_fmu):
     with pytest.raises(KeyError, match="nosuch"):
-        cosim.Slave(plant_fmu, {"nosuch": 1.0})
+        coupling.slave(plant_fmu, {"nosuch": 1.0})
     with pytest.raises(KeyError, match="z_nrom"):
         cosim.run_closed_loop(plant_fmu, ctrl_fmu, stop_time=0.01, outputs=("z_nrom",))
 
 
 def test_failed_initialization_releases_the_instance(plant_fmu):
     with pytest.raises(FMICallException):
-        cosim.Slave(plant_fmu, {"m": -1.0})
-    with cosim.Slave(plant_fmu) as s:          # the library is usable again
+        coupling.slave(plant_fmu, {"m": -1.0})
+    with coupling.slave(plant_fmu) as s:          # the library is usable again
         assert s.get_values(["m"])["m"] > 0
 
 

@@ -23,7 +23,7 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
-from experiment import cosim
+from experiment import cosim, coupling
 from experiment.libcosim_order import SSP_CONTROLLER_PARAMETERS, run_libcosim_order
 
 log_output_level(CosimLogLevel.WARNING)      # libcosim logs every FMI Library step otherwise
@@ -149,7 +149,7 @@ def test_fmu_alone_in_libcosim(which, plant_fmu, ctrl_fmu):
     if which == "plant":
         # a calculated parameter (eq. 5) and a parameter, as fmpy reads them from the same FMU
         names = ["theta1_2", "theta1_3", "m"]
-        with cosim.Slave(path) as s:
+        with coupling.slave(path) as s:
             expected = s.get_values(names)
         got = _last(obs, index, variables, names)
         assert got == expected

@@ -19,7 +19,7 @@ from fmpy.fmi1 import FMICallException
 import reference_continuous
 import reference_loop
 import run_report
-from experiment import cosim, me_master
+from experiment import cosim, coupling, me_master
 from test_plant import exact, signal
 
 TOL = 1e-6
@@ -247,9 +247,9 @@ def test_event_storm_guard_ends_with_discard(plant_fmu, ctrl_fmu):
 # --- parameters after initialization -----------------------------------------------------
 @pytest.mark.parametrize("mode", ["EventMode", "ContinuousTimeMode"])
 def test_fixed_parameter_after_initialization_is_refused(ctrl_fmu, mode):
-    m = me_master.MEModel(ctrl_fmu, instance_name="controller")
+    m = coupling.Instance(ctrl_fmu, coupling.MODEL_EXCHANGE, "controller")
     try:
-        m.exit_initialization()
+        m.initialize()
         m.model.newDiscreteStates()
         if mode == "ContinuousTimeMode":
             m.model.enterContinuousTimeMode()

@@ -14,7 +14,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import reference_loop
-from experiment import cosim
+from experiment import cosim, coupling
 
 TOL = 1e-6          # rad and rad/s, at every communication point
 T_END = 20.0
@@ -91,7 +91,7 @@ def test_calculated_parameters_follow_eqs_5_to_7(plant_fmu):
     names = ["theta1_1", "theta1_2", "theta1_3", "theta2_1", "theta2_2",
              "beta11", "beta12", "beta21", "beta22"]
     expected = list(th1) + list(th2) + [b[0, 0], b[0, 1], -b[1, 0], b[1, 1]]
-    with cosim.Slave(plant_fmu, phys) as s:
+    with coupling.slave(plant_fmu, phys) as s:
         got = s.get_values(names)
     for n, e in zip(names, expected):
         assert got[n] == pytest.approx(e, rel=1e-12), n
