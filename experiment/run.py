@@ -160,7 +160,8 @@ FIGURES = {  # l -> (response figure, ||z|| figure, paper numbers, bound plotted
 }
 
 
-def main(argv=None) -> int:
+def parser() -> argparse.ArgumentParser:
+    """The main job's options; their defaults are the paper's scenario."""
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--stop-time", type=float, default=50.0, help="simulated time [s] (50)")
     p.add_argument("--step", type=float, default=1e-3, help="communication step [s] (1e-3)")
@@ -173,7 +174,11 @@ def main(argv=None) -> int:
                    help="write every n-th communication point to the CSVs (10 = 10 ms)")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                    help="worker processes for the sweep (2)")
-    a = p.parse_args(argv)
+    return p
+
+
+def main(argv=None) -> int:
+    a = parser().parse_args(argv)
 
     plant_path = os.path.join(a.fmu_dir, cosim.PLANT_FILE)
     ctrl_path = os.path.join(a.fmu_dir, cosim.CONTROLLER_FILE)

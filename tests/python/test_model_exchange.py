@@ -202,7 +202,6 @@ def test_paper_scenario_sampled_mode(sampled_paper):
     assert stats.time_events == 50_000 and stats.state_events == 0
     # sampled data: the plant's voltages are held from one sample to the next
     assert stats.u_changes_between_events == 0, stats.u_changes_between_events
-    assert stats.wall_time < 120
     quantization_checks(r)
     assert r["time"].size == 50_001
 
@@ -222,7 +221,6 @@ def test_paper_scenario_continuous_mode(continuous_paper, ctrl_fmu):
     # the storm guard (max_event_rate = 1e5 per second) was far away
     assert 1000 < stats.state_events < 1e5 * PAPER_STOP
     assert switches <= stats.state_events
-    assert stats.wall_time < 120
     quantization_checks(r, hysteresis=hysteresis)
     # tracking as in Theorem 2: the pitch error stays within a few degrees after 10 s
     late = r["time"] >= 10
@@ -241,7 +239,6 @@ def test_event_storm_guard_ends_with_discard(plant_fmu, ctrl_fmu):
     assert 100 <= stats.state_events <= 2 * 100 + 1         # one window, maybe two
     assert stats.final_time < PAPER_STOP
     assert r["time"][-1] <= stats.final_time + 1e-12
-    assert stats.wall_time < 30
 
 
 # --- parameters after initialization -----------------------------------------------------

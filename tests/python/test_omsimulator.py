@@ -25,6 +25,8 @@ import fmpy.ssp
 import pytest
 from lxml import etree
 
+from experiment import run
+
 SSP_FILE = "HelicopterLoop.ssp"
 STEP = 1e-3                        # the main job's communication step (experiment/run.py --step)
 OMS_NS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
@@ -135,4 +137,7 @@ def test_omsimulator_and_libcosim_get_the_same_step(ssd):
     osp = ssd.getroot().find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/"
                              "osp:Algorithm/osp:FixedStepAlgorithm", NS)
     assert oms is not None and osp is not None
-    assert oms.get("stepSize") == osp.get("baseStepSize")
+    # Both come from one constant of the packager, so their equality only guards against a
+    # second literal; the check from outside is that it is the main job's communication step.
+    main_job_step = run.parser().get_default("step")
+    assert float(oms.get("stepSize")) == float(osp.get("baseStepSize")) == main_job_step
