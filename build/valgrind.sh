@@ -8,13 +8,13 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 command -v valgrind >/dev/null || { echo "valgrind is not installed" >&2; exit 1; }
 cargo build --quiet
-mapfile -t bins < <(cargo test --no-run --message-format=json --test ffi --test state_machine --test fmu_state --test robustness --test random_calls --test model_exchange 2>/dev/null |
+mapfile -t bins < <(cargo test --no-run --message-format=json --test ffi --test state_machine --test fmu_state --test robustness --test random_calls --test model_exchange --test hostile_arguments 2>/dev/null |
   python3 -c 'import sys, json
 for line in sys.stdin:
     m = json.loads(line)
     if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["kind"] == ["test"]:
         print(m["executable"])')
-[ "${#bins[@]}" -eq 6 ] || { echo "expected 6 test binaries, found ${#bins[@]}" >&2; exit 1; }
+[ "${#bins[@]}" -eq 7 ] || { echo "expected 7 test binaries, found ${#bins[@]}" >&2; exit 1; }
 export AERO_FMU_RANDOM_CASES="${AERO_FMU_RANDOM_CASES:-8}"
 for b in "${bins[@]}"; do
   echo "valgrind: $(basename "$b")"
