@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{20efe62c-0d46-9d15-c00d-c52098a2f9c0}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{4115114c-a11b-48e0-73b5-cf81f2da2fb5}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -106,7 +106,7 @@
     <ScalarVariable name="phi2_printed" valueReference="17" description="false: Coriolis term x3*x4 of the Euler-Lagrange derivation in phi2 (eq. 4); true: the paper's printed x2*x4" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_tolerance" valueReference="18" description="Relative tolerance of the internal Dormand-Prince integrator (absolute: 1e-3 of it)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="solver_tolerance" valueReference="18" description="Bound on the estimated local error of each internal RK4 substep, relative to max(1, |x|); sets how many equal substeps a doStep takes (one at 1-5 ms by default)" causality="parameter" variability="fixed" initial="exact">
       <Real start="1e-10"/>
     </ScalarVariable>
     <ScalarVariable name="theta1_1" valueReference="19" description="θ1,1 = D_Vp/(I_p + m l_cm²), eq. (5)" causality="calculatedParameter" variability="fixed" initial="calculated">

@@ -240,20 +240,20 @@ pub unsafe extern "C" fn fmi2Reset(c: Component) -> c_int {
 // Getting and setting values
 
 /// Shared by the typed getters: the arrays as slices, each value converted to the C type.
-unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, out: *mut T, conv: fn(f64) -> T) -> c_int {
+unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, out: *mut T, conv: impl Fn(f64) -> T) -> c_int {
     with(unsafe { instance(c) }, function, |inst| {
         let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
         let Some(out) = (unsafe { slice_mut(out, n) }) else { return null_argument(inst, function, "value") };
-        outcome(inst.get(function, ty, vrs, |i, x| out[i] = conv(x)))
+        outcome(inst.get(function, ty, vrs, out, conv))
     })
 }
 
 /// Shared by the typed setters.
-unsafe fn set_values<T: Copy>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, values: *const T, conv: fn(T) -> f64) -> c_int {
+unsafe fn set_values<T: Copy>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, values: *const T, conv: impl Fn(T) -> f64) -> c_int {
     with(unsafe { instance(c) }, function, |inst| {
         let Some(vrs) = (unsafe { slice(vr, n) }) else { return null_argument(inst, function, "vr") };
         let Some(values) = (unsafe { slice(values, n) }) else { return null_argument(inst, function, "value") };
-        outcome(inst.set(function, ty, vrs, |i| conv(values[i])))
+        outcome(inst.set(function, ty, vrs, values, conv))
     })
 }
 

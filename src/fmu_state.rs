@@ -10,7 +10,8 @@ use crate::handle::Tagged;
 use crate::instance::{Interface, State};
 
 const MAGIC: &[u8; 8] = b"AEROFMUS";
-const VERSION: u32 = 1;
+/// 2: the plant's integrator no longer carries a step size.
+const VERSION: u32 = 2;
 
 #[derive(Clone, Debug, PartialEq)]
 #[repr(C)]

@@ -6,8 +6,9 @@ use crate::fmu_state::Snapshot;
 use crate::handle::Tagged;
 use crate::logger::Logger;
 use crate::model::{EventUpdate, Model, ModelInfo};
+use crate::models::AnyModel;
 use crate::status::Status;
-use crate::variables::{Causality, SetPhase, Type, ValueReference, Variable};
+use crate::variables::{Access, SetPhase, Type, ValueReference};
 
 /// States of the FMI 2.0 state machines: Co-Simulation (§4.2.4) and Model Exchange (§3.2.3).
 /// `StepInProgress` and `StepCanceled` cannot occur: steps are synchronous.
@@ -88,14 +89,19 @@ pub struct Instance {
     tag: u64,
     pub info: &'static ModelInfo,
     pub interface: Interface,
-    model: Box<dyn Model>,
+    model: AnyModel,
+    /// `Access::of` each variable, indexed by value reference.
+    access: Box<[Access]>,
     state: State,
     time: f64,
     stop_time: Option<f64>,
     /// Parameters were written since calculated values were last derived.
     parameters_dirty: bool,
-    /// Inputs or time changed since the outputs were last computed.
+    /// Inputs, states or time changed since the outputs were last computed.
     outputs_dirty: bool,
+    /// ... since the state derivatives were last computed; they are computed only when asked
+    /// for (Model Exchange, or a `der(...)` read), not on every step.
+    derivatives_dirty: bool,
     logging_on: bool,
     pub logger: Logger,
 }
@@ -114,11 +120,13 @@ impl Instance {
             info,
             interface,
             model: Self::fresh_model(info, interface),
+            access: info.variables.iter().map(Access::of).collect(),
             state: State::Instantiated,
             time: 0.0,
             stop_time: None,
             parameters_dirty: true,
             outputs_dirty: true,
+            derivatives_dirty: true,
             logging_on,
             logger,
         };
@@ -126,7 +134,7 @@ impl Instance {
         inst
     }
 
-    fn fresh_model(info: &'static ModelInfo, interface: Interface) -> Box<dyn Model> {
+    fn fresh_model(info: &'static ModelInfo, interface: Interface) -> AnyModel {
         let mut model = (info.new)();
         model.configure(interface == Interface::ModelExchange);
         model
@@ -139,20 +147,31 @@ impl Instance {
     }
 
     /// The check that opens every function of one interface only: the instance must be of it.
+    #[inline]
     pub fn check_for(&self, function: &str, interface: Interface, mask: u32) -> Result<(), Status> {
         if self.interface != interface {
-            return Err(self.fail(function, Status::Error, &format!(
-                "is a {interface:?} function; this instance was created for {:?}", self.interface)));
+            return Err(self.wrong_interface(function, interface));
         }
         self.check(function, mask)
     }
 
+    #[cold]
+    fn wrong_interface(&self, function: &str, interface: Interface) -> Status {
+        self.fail(function, Status::Error, &format!("is a {interface:?} function; this instance was created for {:?}", self.interface))
+    }
+
     /// The state-machine check that opens every function.
+    #[inline]
     pub fn check(&self, function: &str, mask: u32) -> Result<(), Status> {
         if self.state as u32 & mask == 0 {
-            return Err(self.fail(function, Status::Error, &format!("not allowed in state {:?}", self.state)));
+            return Err(self.wrong_state(function));
         }
         Ok(())
+    }
+
+    #[cold]
+    fn wrong_state(&self, function: &str) -> Status {
+        self.fail(function, Status::Error, &format!("not allowed in state {:?}", self.state))
     }
 
     /// Log a panic caught at the boundary; the instance's values may be half-updated, so it
@@ -162,14 +181,43 @@ impl Instance {
         self.fail(function, Status::Error, "internal error (panic caught); the instance must be reset or freed")
     }
 
-    fn variable(&self, function: &str, vr: ValueReference, ty: Type) -> Result<&'static Variable, Status> {
-        match self.info.variable(vr) {
-            Some(v) if v.ty == ty => Ok(v),
-            Some(v) => Err(self.fail(function, Status::Error, &format!("value reference {vr} ({}) is not of type {ty:?}", v.name))),
-            None => Err(self.fail(function, Status::Error, &format!("unknown value reference {vr}"))),
+    /// The access of `vr` if it is a variable of type `ty`.
+    fn access(&self, function: &str, vr: ValueReference, ty: Type) -> Result<Access, Status> {
+        match self.access.get(vr as usize) {
+            Some(&a) if a.is(ty) => Ok(a),
+            _ => Err(self.wrong_reference(function, vr, ty)),
         }
     }
 
+    /// The access of `vr`, `Access::NONE` for an unknown reference: no branch on the hot path.
+    fn access_of(&self, vr: ValueReference) -> Access {
+        self.access.get(vr as usize).copied().unwrap_or(Access::NONE)
+    }
+
+    #[cold]
+    fn wrong_reference(&self, function: &str, vr: ValueReference, ty: Type) -> Status {
+        match self.info.variable(vr) {
+            Some(v) => self.fail(function, Status::Error, &format!("value reference {vr} ({}) is not of type {ty:?}", v.name)),
+            None => self.fail(function, Status::Error, &format!("unknown value reference {vr}")),
+        }
+    }
+
+    /// Inputs, states or time changed: outputs and derivatives must be computed again.
+    fn mark_stale(&mut self) {
+        self.outputs_dirty = true;
+        self.derivatives_dirty = true;
+    }
+
+    /// `refresh` and the state derivatives.
+    fn refresh_derivatives(&mut self) {
+        self.refresh();
+        if self.derivatives_dirty {
+            self.model.update_derivatives(self.time);
+            self.derivatives_dirty = false;
+        }
+    }
+
+    #[inline]
     fn refresh(&mut self) {
         if self.parameters_dirty {
             self.model.update_parameters();
@@ -181,57 +229,95 @@ impl Instance {
         }
     }
 
-    /// fmi2Get*: every value reference is checked, then `write(i, value)` receives them all.
-    /// Generic over the writer so that each C type is converted in place, without a buffer.
-    pub fn get(&mut self, function: &str, ty: Type, vrs: &[ValueReference], mut write: impl FnMut(usize, f64)) -> Outcome {
+    /// fmi2Get*: `out[i]` receives the value of `vrs[i]` converted to the C type by `conv`,
+    /// in place, without a buffer. Values that are derived are computed first if stale.
+    pub fn get<T>(&mut self, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T) -> Outcome {
         self.check(function, allowed::GET)?;
-        for &vr in vrs {
-            self.variable(function, vr, ty)?;
+        if self.parameters_dirty || self.outputs_dirty || self.derivatives_dirty {
+            let (mut derived, mut derivative) = (false, false);
+            for &vr in vrs {
+                let a = self.access_of(vr);
+                (derived, derivative) = (derived | a.derived(), derivative | a.derivative());
+            }
+            // Reading states and inputs alone (the plant's outputs) needs no model evaluation.
+            if derivative {
+                self.refresh_derivatives();
+            } else if derived {
+                self.refresh();
+            }
         }
-        self.refresh();
+        self.copy_out(function, ty, vrs, out, conv)
+    }
+
+    /// Check each reference and copy its current value out, in one pass.
+    fn copy_out<T>(&self, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T) -> Outcome {
+        let required = Access::readable(ty);
         let values = self.model.values();
-        // Finite inputs far outside the physical range (say 1e300 rad) can overflow an output;
-        // say so rather than hand a NaN or Inf to the importer's solver.
-        if let Some(&vr) = vrs.iter().find(|&&vr| !values[vr as usize].is_finite()) {
-            let v = &self.info.variables[vr as usize];
-            return Err(self.fail(function, Status::Error, &format!(
-                "{} is not finite ({}) for the current inputs and parameters", v.name, values[vr as usize])));
-        }
-        for (i, &vr) in vrs.iter().enumerate() {
-            write(i, values[vr as usize]);
+        for (&vr, o) in vrs.iter().zip(out) {
+            if !self.access_of(vr).meets(required) {
+                return Err(self.wrong_reference(function, vr, ty));
+            }
+            let x = values[vr as usize];
+            // Finite inputs far outside the physical range (say 1e300 rad) can overflow an
+            // output; say so rather than hand a NaN or Inf to the importer's solver.
+            if !x.is_finite() {
+                return Err(self.not_finite(function, vr, x));
+            }
+            *o = conv(x);
         }
         Ok(Status::Ok)
     }
 
-    /// fmi2Set*: the value of `vrs[i]` is `value(i)`. Every one is checked before any is
-    /// written, so that a refused call changes nothing.
-    pub fn set(&mut self, function: &str, ty: Type, vrs: &[ValueReference], value: impl Fn(usize) -> f64) -> Outcome {
+    #[cold]
+    fn not_finite(&self, function: &str, vr: ValueReference, x: f64) -> Status {
+        let name = self.info.variables[vr as usize].name;
+        self.fail(function, Status::Error, &format!("{name} is not finite ({x}) for the current inputs and parameters"))
+    }
+
+    /// fmi2Set*: the value of `vrs[i]` is `conv(values[i])`. Every one is checked before any
+    /// is written, so that a refused call changes nothing.
+    pub fn set<T: Copy>(&mut self, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
         self.check(function, allowed::SET)?;
-        let phase = match self.state {
+        let required = Access::writable(ty, self.set_phase());
+        let mut touches_parameters = false;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let a = self.access_of(vr);
+            let x = conv(value);
+            if !(a.meets(required) && x.is_finite()) {
+                return Err(self.refuse_set(function, vr, ty, x));
+            }
+            touches_parameters |= a.parameter();
+        }
+        let store = self.model.values_mut();
+        for (&vr, &value) in vrs.iter().zip(values) {
+            store[vr as usize] = conv(value);
+        }
+        self.parameters_dirty |= touches_parameters;
+        self.mark_stale();
+        Ok(Status::Ok)
+    }
+
+    fn set_phase(&self) -> SetPhase {
+        match self.state {
             State::Instantiated => SetPhase::Instantiated,
             State::InitializationMode => SetPhase::Initialization,
             _ => SetPhase::Stepping,
+        }
+    }
+
+    /// Why fmi2Set* refuses `vr` = `x`: unknown, of another type, not settable now, not finite.
+    #[cold]
+    fn refuse_set(&self, function: &str, vr: ValueReference, ty: Type, x: f64) -> Status {
+        if let Err(s) = self.access(function, vr, ty) {
+            return s;
+        }
+        let v = &self.info.variables[vr as usize];
+        let message = if !self.access[vr as usize].settable(self.set_phase()) {
+            format!("{} ({:?}, {:?}) cannot be set in state {:?}", v.name, v.causality, v.variability, self.state)
+        } else {
+            format!("{} = {x} is not a finite number", v.name)
         };
-        let mut touches_parameters = false;
-        for (i, &vr) in vrs.iter().enumerate() {
-            let v = self.variable(function, vr, ty)?;
-            if !v.settable(phase) {
-                return Err(self.fail(function, Status::Error, &format!(
-                    "{} ({:?}, {:?}) cannot be set in state {:?}", v.name, v.causality, v.variability, self.state)));
-            }
-            let x = value(i);
-            if !x.is_finite() {
-                return Err(self.fail(function, Status::Error, &format!("{} = {x} is not a finite number", v.name)));
-            }
-            touches_parameters |= v.causality == Causality::Parameter;
-        }
-        let store = self.model.values_mut();
-        for (i, &vr) in vrs.iter().enumerate() {
-            store[vr as usize] = value(i);
-        }
-        self.parameters_dirty |= touches_parameters;
-        self.outputs_dirty = true;
-        Ok(Status::Ok)
+        self.fail(function, Status::Error, &message)
     }
 
     pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Outcome {
@@ -254,7 +340,7 @@ impl Instance {
         }
         self.time = start;
         self.stop_time = stop;
-        self.outputs_dirty = true;
+        self.mark_stale();
         Ok(Status::Ok)
     }
 
@@ -285,34 +371,24 @@ impl Instance {
     pub fn do_step(&mut self, t: f64, h: f64) -> Outcome {
         const F: &str = "fmi2DoStep";
         self.check_for(F, Interface::CoSimulation, allowed::DO_STEP)?;
-        if !(h > 0.0 && h.is_finite()) {
-            return Err(self.fail(F, Status::Error, &format!("communicationStepSize = {h} must be positive and finite")));
-        }
-        // Checked before the slack below, which an infinite t would make infinite too.
-        if !t.is_finite() {
-            return Err(self.fail(F, Status::Error, &format!("currentCommunicationPoint = {t} is not finite")));
-        }
+        // One expression for the common case; `refuse_step` says which part failed. A finite
+        // end after t covers a non-finite t or h, an overflowing t + h and a step that time
+        // cannot resolve; communication points accumulate rounding in the master, so t may
+        // differ from the instance's time by that much, not more.
         let end = t + h;
-        if !(end.is_finite() && end > t) {
-            return Err(self.fail(F, Status::Error, &format!(
-                "currentCommunicationPoint + communicationStepSize = {t} + {h} = {end}: the step would not advance time")));
-        }
-        // Communication points accumulate rounding in the master; accept that, not more.
-        let slack = 1e-9 * t.abs().max(h).max(1.0);
-        if !((t - self.time).abs() <= slack) {
-            return Err(self.fail(F, Status::Error, &format!(
-                "currentCommunicationPoint = {t} does not match the instance's time {}", self.time)));
-        }
-        if let Some(stop) = self.stop_time
-            && end > stop + slack
-        {
-            return Err(self.fail(F, Status::Error, &format!("step to {end} goes past the stop time {stop}")));
+        let acceptable = h > 0.0
+            && end.is_finite()
+            && end > t
+            && (t == self.time || (t - self.time).abs() <= Self::slack(t, h))
+            && self.stop_time.is_none_or(|stop| end <= stop + Self::slack(t, h));
+        if !acceptable {
+            return Err(self.refuse_step(t, h));
         }
         self.refresh();
         match self.model.do_step(t, h) {
             Ok(()) => {
                 self.time = end;
-                self.outputs_dirty = true;
+                self.mark_stale();
                 Ok(Status::Ok)
             }
             Err(failure) => {
@@ -320,6 +396,28 @@ impl Instance {
                 Err(self.fail(F, Status::Discard, &format!("{}; values are those of t = {}", failure.0, self.time)))
             }
         }
+    }
+
+    fn slack(t: f64, h: f64) -> f64 {
+        1e-9 * t.abs().max(h).max(1.0)
+    }
+
+    #[cold]
+    fn refuse_step(&self, t: f64, h: f64) -> Status {
+        const F: &str = "fmi2DoStep";
+        let end = t + h;
+        let message = if !(h > 0.0 && h.is_finite()) {
+            format!("communicationStepSize = {h} must be positive and finite")
+        } else if !t.is_finite() {
+            format!("currentCommunicationPoint = {t} is not finite")
+        } else if !(end.is_finite() && end > t) {
+            format!("currentCommunicationPoint + communicationStepSize = {t} + {h} = {end}: the step would not advance time")
+        } else if !((t - self.time).abs() <= Self::slack(t, h)) {
+            format!("currentCommunicationPoint = {t} does not match the instance's time {}", self.time)
+        } else {
+            format!("step to {end} goes past the stop time {}", self.stop_time.unwrap_or(f64::NAN))
+        };
+        self.fail(F, Status::Error, &message)
     }
 
     pub fn terminate(&mut self) -> Outcome {
@@ -386,7 +484,8 @@ impl Instance {
     /// fmi2GetFMUstate: fill `into` (a snapshot handed back by the importer) or a new one.
     pub fn save_state(&mut self, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {
         self.check("fmi2GetFMUstate", allowed::ANY)?;
-        self.refresh();
+        // Everything computed, so that the snapshot's values are complete and consistent.
+        self.refresh_derivatives();
         let guid = crate::model_description::guid(self.info);
         let mut fresh = None;
         let snap = match into {
@@ -415,8 +514,11 @@ impl Instance {
         self.state = snap.state;
         self.time = snap.time;
         self.stop_time = snap.stop_time;
-        self.parameters_dirty = false;
+        // Calculated parameters are in the snapshot, but a model may keep what it derives from
+        // them outside the value array (the plant's coefficients): derive again, to the same bits.
+        self.parameters_dirty = true;
         self.outputs_dirty = false;
+        self.derivatives_dirty = false;
         Ok(Status::Ok)
     }
 
@@ -465,7 +567,7 @@ impl Instance {
         self.refresh();
         match self.model.event_update(self.time) {
             Ok(update) => {
-                self.outputs_dirty = true;
+                self.mark_stale();
                 Ok(update)
             }
             Err(failure) => {
@@ -493,7 +595,7 @@ impl Instance {
             return Err(self.fail(F, Status::Error, &format!("time = {t} is not finite")));
         }
         self.time = t;
-        self.outputs_dirty = true;
+        self.mark_stale();
         Ok(Status::Ok)
     }
 
@@ -515,13 +617,13 @@ impl Instance {
         for (&vr, &v) in self.info.states.iter().zip(x) {
             values[vr as usize] = v;
         }
-        self.outputs_dirty = true;
+        self.mark_stale();
         Ok(Status::Ok)
     }
 
     /// Copy the values of `vrs` (states or derivatives) after a refresh.
     fn read(&mut self, vrs: &[ValueReference], out: &mut [f64]) {
-        self.refresh();
+        self.refresh_derivatives();
         let values = self.model.values();
         for (o, &vr) in out.iter_mut().zip(vrs) {
             *o = values[vr as usize];

@@ -21,7 +21,7 @@ pub struct ModelInfo {
     pub event_indicators: usize,
     /// The model implements `Model::partial` (fmi2GetDirectionalDerivative).
     pub directional_derivatives: bool,
-    pub new: fn() -> Box<dyn Model>,
+    pub new: fn() -> crate::models::AnyModel,
 }
 
 /// What fmi2NewDiscreteStates reports.
@@ -47,7 +47,8 @@ impl ModelInfo {
 /// A model's equations over its value array (indexed by value reference).
 ///
 /// `update_outputs` computes everything that follows from time, inputs, states and discrete
-/// states — outputs and, for Model Exchange, the state derivatives — into the value array.
+/// states into the value array, except the state derivatives, which `update_derivatives`
+/// computes on demand.
 pub trait Model: Send {
     /// Called once after instantiation: which interface drives this model.
     fn configure(&mut self, _model_exchange: bool) {}
@@ -66,6 +67,10 @@ pub trait Model: Send {
 
     /// Recompute outputs that depend directly on inputs, at the instance's time `t`.
     fn update_outputs(&mut self, t: f64);
+
+    /// Recompute the state derivatives (after `update_outputs`). Called only when they are
+    /// read: Model Exchange, or a `der(...)` variable; `do_step` must not rely on them.
+    fn update_derivatives(&mut self, _t: f64) {}
 
     /// Initialization is over: the model's internal state starts from the current values.
     fn exit_initialization(&mut self, t: f64);

@@ -157,6 +157,16 @@ impl Variable {
         Variable { dependencies: Dependencies::On(knowns), ..self }
     }
 
+    /// Is the value derived by the model from others (calculated parameters, calculated
+    /// outputs, locals), so that reading it must wait for a refresh? Inputs, parameters and
+    /// outputs with an exact start value (states) hold what was set or integrated.
+    pub fn derived(&self) -> bool {
+        !matches!(
+            (self.causality, self.initial),
+            (Causality::Input | Causality::Parameter, _) | (Causality::Output, Some(Initial::Exact))
+        )
+    }
+
     /// May the importer write this variable in the given phase? (FMI 2.0 §2.2.7, §4.2.4)
     pub fn settable(&self, phase: SetPhase) -> bool {
         let has_start = matches!(self.initial, Some(Initial::Exact | Initial::Approx))
@@ -169,6 +179,98 @@ impl Variable {
                     || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
             }
         }
+    }
+}
+
+/// What the get and set paths check of a variable, packed into one byte so that the checks of
+/// a call cost one load per value reference.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Access(u8);
+
+impl Access {
+    const REAL: u8 = 1 << 0;
+    const BOOLEAN: u8 = 1 << 1;
+    const DERIVED: u8 = 1 << 2;
+    const PARAMETER: u8 = 1 << 3;
+    const SET_INSTANTIATED: u8 = 1 << 4;
+    const SET_INITIALIZATION: u8 = 1 << 5;
+    const SET_STEPPING: u8 = 1 << 6;
+    const DERIVATIVE: u8 = 1 << 7;
+
+    pub fn of(v: &Variable) -> Access {
+        let mut bits = match v.ty {
+            Type::Real => Self::REAL,
+            Type::Boolean => Self::BOOLEAN,
+        };
+        for (flag, set) in [
+            (Self::DERIVED, v.derived()),
+            (Self::PARAMETER, v.causality == Causality::Parameter),
+            (Self::DERIVATIVE, v.derivative_of.is_some()),
+        ] {
+            bits |= if set { flag } else { 0 };
+        }
+        for (phase, flag) in [
+            (SetPhase::Instantiated, Self::SET_INSTANTIATED),
+            (SetPhase::Initialization, Self::SET_INITIALIZATION),
+            (SetPhase::Stepping, Self::SET_STEPPING),
+        ] {
+            bits |= if v.settable(phase) { flag } else { 0 };
+        }
+        Access(bits)
+    }
+
+    /// No such variable: fails every requirement.
+    pub const NONE: Access = Access(0);
+
+    fn type_bit(ty: Type) -> u8 {
+        match ty {
+            Type::Real => Self::REAL,
+            Type::Boolean => Self::BOOLEAN,
+        }
+    }
+
+    fn phase_bit(phase: SetPhase) -> u8 {
+        match phase {
+            SetPhase::Instantiated => Self::SET_INSTANTIATED,
+            SetPhase::Initialization => Self::SET_INITIALIZATION,
+            SetPhase::Stepping => Self::SET_STEPPING,
+        }
+    }
+
+    /// What a variable must have to be read as `ty`.
+    pub fn readable(ty: Type) -> Access {
+        Access(Self::type_bit(ty))
+    }
+
+    /// What a variable must have to be written as `ty` in `phase`.
+    pub fn writable(ty: Type, phase: SetPhase) -> Access {
+        Access(Self::type_bit(ty) | Self::phase_bit(phase))
+    }
+
+    /// Every bit of `required` is set: one test for all the checks of a call.
+    pub fn meets(self, required: Access) -> bool {
+        self.0 & required.0 == required.0
+    }
+
+    pub fn is(self, ty: Type) -> bool {
+        self.meets(Self::readable(ty))
+    }
+
+    pub fn derived(self) -> bool {
+        self.0 & Self::DERIVED != 0
+    }
+
+    /// A state derivative: computed only when asked for.
+    pub fn derivative(self) -> bool {
+        self.0 & Self::DERIVATIVE != 0
+    }
+
+    pub fn parameter(self) -> bool {
+        self.0 & Self::PARAMETER != 0
+    }
+
+    pub fn settable(self, phase: SetPhase) -> bool {
+        self.0 & Self::phase_bit(phase) != 0
     }
 }
 

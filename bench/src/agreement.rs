@@ -1,6 +1,7 @@
 //! Do the C baselines compute what the Rust models compute? A timing comparison means nothing
-//! otherwise. The plant baseline integrates with one RK4 step where the Rust plant runs an
-//! error-controlled Dormand–Prince; both are far more accurate than 1e-9 rad at 1 ms. The
+//! otherwise. The plant baseline integrates with one RK4 step, as the Rust plant does at 1 ms
+//! (its substep count comes from an error estimate; at 1 ms it is one), so they agree to
+//! rounding, far inside the 1e-9 rad checked. The
 //! controller baseline keeps the Rust code's order of operations, so it should agree to
 //! rounding (in practice to the bit).
 

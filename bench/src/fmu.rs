@@ -136,7 +136,7 @@ impl DirectFmu {
         for (call, status) in [
             ("setup_experiment", code(inst.setup_experiment(None, 0.0, None))),
             ("enter_initialization", code(inst.enter_initialization())),
-            ("set", code(inst.set("fmi2SetReal", Type::Real, &vrs, |i| values[i]))),
+            ("set", code(inst.set("fmi2SetReal", Type::Real, &vrs, &values, |x| x))),
             ("exit_initialization", code(inst.exit_initialization())),
         ] {
             if status != abi::OK {
@@ -147,18 +147,21 @@ impl DirectFmu {
     }
 }
 
+// Not inlined: the library's functions cannot be inlined into an importer's loop either, and
+// with the whole program optimised at once (LTO) an inlined instance would have its parameters
+// hoisted out of the bench loop. What remains between this row and the library's is the C skin.
 impl Fmu for DirectFmu {
-    #[inline]
+    #[inline(never)]
     fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> c_int {
-        code(self.0.set("fmi2SetReal", Type::Real, vrs, |i| values[i]))
+        code(self.0.set("fmi2SetReal", Type::Real, vrs, values, |x| x))
     }
-    #[inline]
+    #[inline(never)]
     fn do_step(&mut self, t: f64, h: f64) -> c_int {
         code(self.0.do_step(t, h))
     }
-    #[inline]
+    #[inline(never)]
     fn get_real(&mut self, vrs: &[ValueReference], out: &mut [f64]) -> c_int {
-        code(self.0.get("fmi2GetReal", Type::Real, vrs, |i, x| out[i] = x))
+        code(self.0.get("fmi2GetReal", Type::Real, vrs, out, |x| x))
     }
 }
 

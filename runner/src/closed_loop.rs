@@ -80,16 +80,18 @@ impl Table {
     }
 
     /// The main job's CSV layout (a header line of the column names, comma-separated rows,
-    /// '\n'), every value in Rust's shortest round-tripping form, so that reading it back gives
+    /// '\n'), every value in its shortest round-tripping form (ryu), so that reading it back gives
     /// the same bits.
     pub fn write_csv(&self, out: impl Write) -> std::io::Result<()> {
         let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
         writeln!(w, "{}", self.columns.join(","))?;
+        let mut text = ryu::Buffer::new();
         for row in self.rows() {
-            let (first, rest) = row.split_first().expect("a table has the time column");
-            write!(w, "{first}")?;
-            for x in rest {
-                write!(w, ",{x}")?;
+            for (i, &x) in row.iter().enumerate() {
+                if i > 0 {
+                    w.write_all(b",")?;
+                }
+                w.write_all(text.format(x).as_bytes())?;
             }
             w.write_all(b"\n")?;
         }

@@ -103,7 +103,10 @@ const fn est(i: usize, k: usize) -> Variable {
     EST[i][k]
 }
 
-pub static VARIABLES: [Variable; 108] = [
+/// The number of variables; the value array has one slot per value reference.
+pub const N: usize = 108;
+
+pub static VARIABLES: [Variable; N] = [
     Variable::input(PITCH, "pitch", 0.0, "Measured pitch angle x1").unit("rad").display("deg"),
     Variable::input(YAW, "yaw", 0.0, "Measured yaw angle x2").unit("rad").display("deg"),
     Variable::input(PITCH_RATE, "pitch_rate", 0.0, "Measured pitch rate x3").unit("rad/s"),
@@ -187,7 +190,7 @@ pub static INFO: ModelInfo = ModelInfo {
     derivatives: &DER,
     event_indicators: 2,
     directional_derivatives: false,
-    new: || Box::new(Controller::new()),
+    new: || crate::models::AnyModel::Controller(Controller::new()),
 };
 
 /// Uniform quantizer, eq. (8): levels u_{k,i} = u_{k,0} + i·l for i ≥ 1 and 0 inside the dead
@@ -235,7 +238,8 @@ enum Mode {
 }
 
 pub struct Controller {
-    v: Vec<f64>,
+    /// Indexed by value reference; an array, so that constant references need no bounds check.
+    v: [f64; N],
     model_exchange: bool,
     initialized: bool,
     /// τ of eqs. (24)–(27) at the last sample, before Γ and projection.
@@ -264,7 +268,7 @@ impl Controller {
     pub fn new() -> Self {
         // Calculated values are derived when the instance first refreshes.
         Controller {
-            v: INFO.start_values(),
+            v: INFO.start_values().try_into().expect("one value per variable"),
             model_exchange: false,
             initialized: false,
             tau: [0.0; 9],
@@ -313,23 +317,25 @@ impl Controller {
     fn mu(&self) -> f64 {
         let d = [delta(self.r(L[0]), self.r(U0[0])), delta(self.r(L[1]), self.r(U0[1]))];
         let b = HAT0.map(|vr| self.r(vr));
-        let n1 = (b[5] * d[0]).hypot(b[6] * d[1]);
-        let n2 = (b[7] * d[0]).hypot(b[8] * d[1]);
+        let n1 = libm::hypot(b[5] * d[0], b[6] * d[1]);
+        let n2 = libm::hypot(b[7] * d[0], b[8] * d[1]);
         let c0 = C.iter().map(|&vr| self.r(vr)).fold(f64::INFINITY, f64::min);
-        n1.hypot(n2) / (self.r(LAMBDA) * c0)
+        libm::hypot(n1, n2) / (self.r(LAMBDA) * c0)
     }
 
     fn reference(&self, t: f64) -> [f64; 6] {
         if self.r(EXTERNAL_REFERENCE) != 0.0 {
             return REF_EXT.map(|vr| self.r(vr));
         }
-        let axis = |k: usize| {
-            let (a, f, o) = (self.r(REF_GEN[3 * k]), self.r(REF_GEN[3 * k + 1]), self.r(REF_GEN[3 * k + 2]));
-            let w = 2.0 * PI * f;
-            let (s, c) = (w * t).sin_cos();
+        let w = [2.0 * PI * self.r(REF_GEN[1]), 2.0 * PI * self.r(REF_GEN[4])];
+        let pitch_trig = libm::sincos(w[0] * t);
+        // Both axes run at the same frequency by default: one sincos serves both, to the bit.
+        let yaw_trig = if w[1] == w[0] { pitch_trig } else { libm::sincos(w[1] * t) };
+        let axis = |k: usize, (s, c): (f64, f64)| {
+            let (a, o, w) = (self.r(REF_GEN[3 * k]), self.r(REF_GEN[3 * k + 2]), w[k]);
             [o + a * s, a * w * c, -a * w * w * s]
         };
-        let (p, y) = (axis(0), axis(1));
+        let (p, y) = (axis(0, pitch_trig), axis(1, yaw_trig));
         [p[0], p[1], p[2], y[0], y[1], y[2]]
     }
 
@@ -391,9 +397,16 @@ impl Controller {
             let blocked = (x <= self.r(HAT_MIN[i]) && rate < 0.0) || (x >= self.r(HAT_MAX[i]) && rate > 0.0);
             self.set(DER[i], if blocked { 0.0 } else { rate });
         }
+        let [z_track, u_total] = self.integrands();
+        self.set(DER[9], z_track);
+        self.set(DER[10], u_total);
+    }
+
+    /// The integrands of z_track (46) and u_total (47, of the applied voltages q(u)) at the
+    /// last sample.
+    fn integrands(&self) -> [f64; 2] {
         let (z1, z2, q1, q2) = (self.r(Z[0]), self.r(Z[1]), self.r(U[0]), self.r(U[1]));
-        self.set(DER[9], z1 * z1 + z2 * z2); // (46)
-        self.set(DER[10], q1 * q1 + q2 * q2); // (47), applied voltages
+        [z1 * z1 + z2 * z2, q1 * q1 + q2 * q2]
     }
 
     /// Continuous mode: the distance of u_k, inside its cell widened by the hysteresis, to the
@@ -488,6 +501,9 @@ impl Model for Controller {
             // Continuous mode: u follows the inputs; q keeps its level until an event.
             (true, Mode::Continuous) => self.sample(t, false),
         }
+    }
+
+    fn update_derivatives(&mut self, _t: f64) {
         self.rates();
     }
 
@@ -512,8 +528,9 @@ impl Model for Controller {
             return Err(StepFailure(format!(
                 "det(B_hat) would fall to {det:e} at t = {}, below det_B_min = {:e}", t + h, self.r(DET_B_MIN))));
         }
-        let z_track = self.r(Z_TRACK) + h * self.r(DER[9]); // (46)
-        let u_total = self.r(U_TOTAL) + h * self.r(DER[10]); // (47)
+        let [dz_track, du_total] = self.integrands();
+        let z_track = self.r(Z_TRACK) + h * dz_track; // (46)
+        let u_total = self.r(U_TOTAL) + h * du_total; // (47)
         if !(z_track.is_finite() && u_total.is_finite()) {
             return Err(StepFailure(format!("metrics became non-finite at t = {}", t + h)));
         }

@@ -2,7 +2,8 @@
 //!
 //! States x = [ϑ, ψ, ϑ̇, ψ̇] (eq. 1) are the outputs; inputs are the voltages that reach the
 //! motors (already quantized, eq. 36). Inside fmi2DoStep the inputs are held and the ODE is
-//! integrated with an error-controlled Dormand–Prince method that lands exactly on t + h.
+//! integrated with classical RK4 in as many equal substeps as its error estimate asks for
+//! (`solver.rs`), landing exactly on t + h.
 
 use crate::model::{Model, ModelInfo, StepFailure};
 use crate::solver::{self, Tolerance};
@@ -56,7 +57,10 @@ pub mod defaults {
     pub const K_YY: f64 = 0.081 * I_Y;
 }
 
-pub static VARIABLES: [Variable; 32] = [
+/// The number of variables; the value array has one slot per value reference.
+pub const N: usize = 32;
+
+pub static VARIABLES: [Variable; N] = [
     Variable::input(U1, "u1", 0.0, "Voltage applied to the main (pitch) motor, q(u1)").unit("V"),
     Variable::input(U2, "u2", 0.0, "Voltage applied to the tail (yaw) motor, q(u2)").unit("V"),
     Variable::state_output(PITCH, "pitch", 0.0, "Pitch angle x1 = ϑ (eq. 1); start value is ϑ(0)")
@@ -81,7 +85,7 @@ pub static VARIABLES: [Variable; 32] = [
     Variable::flag(PHI2_PRINTED, "phi2_printed", false,
         "false: Coriolis term x3*x4 of the Euler-Lagrange derivation in phi2 (eq. 4); true: the paper's printed x2*x4"),
     Variable::parameter(SOLVER_TOLERANCE, "solver_tolerance", 1e-10,
-        "Relative tolerance of the internal Dormand-Prince integrator (absolute: 1e-3 of it)"),
+        "Bound on the estimated local error of each internal RK4 substep, relative to max(1, |x|); sets how many equal substeps a doStep takes (one at 1-5 ms by default)"),
     Variable::calculated(THETA1[0], "theta1_1", "θ1,1 = D_Vp/(I_p + m l_cm²), eq. (5)").unit("1/s"),
     Variable::calculated(THETA1[1], "theta1_2", "θ1,2 = m g l_cm/(I_p + m l_cm²), eq. (5)").unit("1/s2"),
     Variable::calculated(THETA1[2], "theta1_3", "θ1,3 = m l_cm²/(I_p + m l_cm²), eq. (5)"),
@@ -108,7 +112,7 @@ pub static INFO: ModelInfo = ModelInfo {
     derivatives: &DER,
     event_indicators: 0,
     directional_derivatives: true,
-    new: || Box::new(Helicopter::new()),
+    new: || crate::models::AnyModel::Helicopter(Helicopter::new()),
 };
 
 /// The plant's coefficients θ1, θ2 (eq. 5) and β (eqs. 6–7).
@@ -124,15 +128,54 @@ pub struct Coefficients {
 /// the Coriolis term x3·x4 that the Euler–Lagrange derivation gives (yaw is cyclic, and only
 /// x3·x4 has the units of θ2's row).
 pub fn regressors(x: &[f64; 4], phi2_printed: bool) -> ([f64; 3], [f64; 2]) {
-    let (s, c) = x[0].sin_cos();
+    regressors_at(x, libm::sincos(x[0]), phi2_printed)
+}
+
+/// `regressors` with (sin x1, cos x1) already known.
+#[inline(always)]
+fn regressors_at(x: &[f64; 4], (s, c): (f64, f64), phi2_printed: bool) -> ([f64; 3], [f64; 2]) {
     let coriolis = if phi2_printed { x[1] } else { x[2] };
     ([-x[2], -s, x[3] * x[3] * c * s], [-x[3], -coriolis * x[3] * c * s])
+}
+
+/// sin and cos of the pitch near a pitch where they are known. Within a step the stages move
+/// the pitch by a few milliradians at most, and sin(x0 + d) = sin x0 cos d + cos x0 sin d with
+/// short Taylor series of sin d, cos d is exact to rounding for |d| ≤ 2⁻⁷ (the first omitted
+/// terms are below 1e-24 relative), at a fraction of the cost of another sincos. d = x − x0 is
+/// exact (Sterbenz), so this is sin x itself, not of a nearby argument.
+#[derive(Clone, Copy, Debug)]
+struct PitchTrig {
+    x0: f64,
+    s0: f64,
+    c0: f64,
+}
+
+impl PitchTrig {
+    fn new(x0: f64) -> Self {
+        let (s0, c0) = libm::sincos(x0);
+        PitchTrig { x0, s0, c0 }
+    }
+
+    #[inline(always)]
+    fn at(&self, x: f64) -> (f64, f64) {
+        let d = x - self.x0;
+        if !(d.abs() <= 1.0 / 128.0) {
+            return libm::sincos(x);
+        }
+        // Horner forms of the series, with the reciprocals as constants: no division.
+        const S: [f64; 3] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0];
+        const C: [f64; 4] = [0.5, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0];
+        let d2 = d * d;
+        let sin_d = d * (1.0 - d2 * S[0] * (1.0 - d2 * S[1] * (1.0 - d2 * S[2])));
+        let cos_d = 1.0 - d2 * C[0] * (1.0 - d2 * C[1] * (1.0 - d2 * C[2] * (1.0 - d2 * C[3])));
+        (self.s0 * cos_d + self.c0 * sin_d, self.c0 * cos_d - self.s0 * sin_d)
+    }
 }
 
 impl Coefficients {
     /// ∂f/∂x (4×4) and ∂f/∂v (4×2) of eq. (3) with (4), analytically.
     pub fn jacobian(&self, x: &[f64; 4]) -> ([[f64; 4]; 4], [[f64; 2]; 4]) {
-        let (s, c) = x[0].sin_cos();
+        let (s, c) = libm::sincos(x[0]);
         let (cs, c2) = (c * s, c * c - s * s); // d(cos·sin)/dx1 = cos 2x1
         let [t11, t12, t13] = self.theta1;
         let [t21, t22] = self.theta2;
@@ -149,36 +192,65 @@ impl Coefficients {
         (dx, dv)
     }
 
+    /// A bound of ‖∂f/∂x‖∞ near x, from the Jacobian's rows with |sin|, |cos|, |cos 2x1| ≤ 1
+    /// and |sin·cos| ≤ 1/2: what the integrator's error estimate needs, without the trigonometry.
+    pub fn lipschitz(&self, x: &[f64; 4]) -> f64 {
+        let [t11, t12, t13] = self.theta1.map(f64::abs);
+        let [t21, t22] = self.theta2.map(f64::abs);
+        let (w, coriolis) = (x[3].abs(), if self.phi2_printed { x[1] } else { x[2] }.abs());
+        let pitch_row = t12 + t13 * w * w + t11 + t13 * w;
+        let yaw_row = t22 * coriolis * w + 0.5 * t22 * w + t21 + 0.5 * t22 * coriolis;
+        pitch_row.max(yaw_row).max(1.0)
+    }
+
     /// dx/dt of eq. (3) for applied voltages v.
     pub fn rhs(&self, x: &[f64; 4], v: [f64; 2]) -> [f64; 4] {
-        let (phi1, phi2) = regressors(x, self.phi2_printed);
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
-        [
-            x[2],
-            x[3],
-            dot(&phi1, &self.theta1) + self.beta[0][0] * v[0] + self.beta[0][1] * v[1],
-            dot(&phi2, &self.theta2) - self.beta[1][0] * v[0] + self.beta[1][1] * v[1],
-        ]
+        self.rhs_at(x, self.input_terms(v), libm::sincos(x[0]))
+    }
+
+    /// β1·v and β2·v of eq. (3) (rows of eqs. 6–7, β2 = [−β2,1, β2,2]): constant while the
+    /// inputs are held, so computed once per step, not per stage.
+    fn input_terms(&self, v: [f64; 2]) -> [f64; 2] {
+        let b = self.beta;
+        [b[0][0] * v[0] + b[0][1] * v[1], -b[1][0] * v[0] + b[1][1] * v[1]]
+    }
+
+    /// `rhs` with the input terms and (sin x1, cos x1) already known. Inlined into the
+    /// integrator's stages.
+    #[inline(always)]
+    fn rhs_at(&self, x: &[f64; 4], input_terms: [f64; 2], trig: (f64, f64)) -> [f64; 4] {
+        let ([p0, p1, p2], [q0, q1]) = regressors_at(x, trig, self.phi2_printed);
+        let ([t11, t12, t13], [t21, t22]) = (self.theta1, self.theta2);
+        [x[2], x[3], p0 * t11 + p1 * t12 + p2 * t13 + input_terms[0], q0 * t21 + q1 * t22 + input_terms[1]]
     }
 }
 
 pub struct Helicopter {
-    v: Vec<f64>,
-    /// Step size the integrator tries first in the next fmi2DoStep (hidden state).
-    next_step: f64,
+    /// Indexed by value reference; an array, so that constant references need no bounds check.
+    v: [f64; N],
+    /// θ, β and the φ2 form, derived from the parameters in `update_parameters`.
+    coeffs: Coefficients,
 }
 
 impl Helicopter {
     pub fn new() -> Self {
         // Calculated parameters are derived when the instance first refreshes.
-        Helicopter { v: INFO.start_values(), next_step: 0.0 }
+        Helicopter {
+            v: INFO.start_values().try_into().expect("one value per variable"),
+            coeffs: Coefficients { theta1: [0.0; 3], theta2: [0.0; 2], beta: [[0.0; 2]; 2], phi2_printed: false },
+        }
     }
 
     fn r(&self, vr: u32) -> f64 {
         self.v[vr as usize]
     }
 
+    /// The coefficients as of the last refresh of the parameters.
     pub fn coefficients(&self) -> Coefficients {
+        self.coeffs
+    }
+
+    fn derive_coefficients(&self) -> Coefficients {
         let r = |vr| self.r(vr);
         Coefficients {
             theta1: THETA1.map(r),
@@ -249,11 +321,14 @@ impl Model for Helicopter {
         for (vr, value) in calc {
             self.v[vr as usize] = value;
         }
+        self.coeffs = self.derive_coefficients();
     }
 
-    fn update_outputs(&mut self, _t: f64) {
-        // The outputs are the states; only the derivatives (Model Exchange) are computed.
-        let dx = self.coefficients().rhs(&self.state(), [self.r(U1), self.r(U2)]);
+    /// The outputs are the states themselves: nothing to compute.
+    fn update_outputs(&mut self, _t: f64) {}
+
+    fn update_derivatives(&mut self, _t: f64) {
+        let dx = self.coeffs.rhs(&self.state(), [self.r(U1), self.r(U2)]);
         for (vr, d) in DER.into_iter().zip(dx) {
             self.v[vr as usize] = d;
         }
@@ -281,46 +356,37 @@ impl Model for Helicopter {
         }
     }
 
-    fn exit_initialization(&mut self, _t: f64) {
-        self.next_step = 0.0;
-    }
+    fn exit_initialization(&mut self, _t: f64) {}
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
-        let coeffs = self.coefficients();
-        let v = [self.r(U1), self.r(U2)];
-        let rtol = self.r(SOLVER_TOLERANCE);
-        let tol = Tolerance { rtol, atol: rtol * 1e-3, max_steps: 1_000_000 };
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepFailure> {
+        let tol = Tolerance { rtol: self.r(SOLVER_TOLERANCE), max_substeps: 1_000_000 };
+        let coeffs = &self.coeffs;
+        let input_terms = coeffs.input_terms([self.r(U1), self.r(U2)]);
         let mut x = self.state();
-        // The instance refreshed the derivatives at (t, x, u) before this call: the first slope.
-        let slope = DER.map(|vr| self.r(vr));
-        let mut next = self.next_step;
+        // One sincos per step: the stages' sin/cos follow from the first pitch's.
+        let base = PitchTrig::new(x[0]);
+        let slope = coeffs.rhs_at(&x, input_terms, (base.s0, base.c0));
+        let f = |x: &[f64; 4]| coeffs.rhs_at(x, input_terms, base.at(x[0]));
         // Eqs. (3)-(4) do not depend on time and the inputs are held, so the step is
-        // integrated in its own time, over the span by which the instance's clock advances:
-        // the solver's floor on sub-steps (relative to |t|) then does not refuse steps late in
-        // a long simulation.
-        solver::integrate(|_, x| coeffs.rhs(x, v), 0.0, (t + h) - t, &mut x, slope, &mut next, tol)
+        // integrated over exactly h in its own time. Not over (t + h) - t: that span is off by
+        // up to ulp(t)/2 in every step, which over 20 s of 1 ms steps put 1e-12 rad into the yaw.
+        solver::integrate(f, |x| coeffs.lipschitz(x), h, &mut x, slope, tol)
             .map_err(|e| StepFailure(format!("plant integration failed: {e}")))?;
         for (vr, value) in STATES.into_iter().zip(x) {
             self.v[vr as usize] = value;
         }
-        self.next_step = next;
         Ok(())
     }
 
-    fn save_hidden(&self, out: &mut Vec<f64>) {
-        out.push(self.next_step);
-    }
+    /// Everything of the plant is in its value array: the integrator carries nothing from one
+    /// step to the next.
+    fn save_hidden(&self, _out: &mut Vec<f64>) {}
 
     fn check_hidden(&self, hidden: &[f64]) -> Result<(), String> {
-        match hidden {
-            [h] if h.is_finite() && *h >= 0.0 => Ok(()),
-            _ => Err("expected one non-negative integrator step size".into()),
-        }
+        if hidden.is_empty() { Ok(()) } else { Err(format!("expected no hidden values, got {}", hidden.len())) }
     }
 
-    fn restore_hidden(&mut self, hidden: &[f64]) {
-        self.next_step = hidden[0];
-    }
+    fn restore_hidden(&mut self, _hidden: &[f64]) {}
 }
 
 #[cfg(test)]

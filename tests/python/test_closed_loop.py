@@ -150,8 +150,9 @@ def test_u_total_near_table_I(sweep, level):
 
 @pytest.mark.parametrize("level", [0.0, 1.0])
 def test_fmus_match_reference_loop(sweep, reference, level):
-    """Same sampled-data loop, other integrator (RK4 at 1 ms against Dormand-Prince at rtol
-    1e-10): measured to agree within 2e-11 relative in z_track and 6e-13 rad in the state, so
+    """Same sampled-data loop, other implementation of the integrator (the reference's RK4 at
+    1 ms, the FMU's RK4 with substeps from its error estimate; measured with the FMU's earlier
+    Dormand-Prince: within 2e-11 relative in z_track and 6e-13 rad in the state), so
     a 1e-8 tolerance still sees a change of the loop far below anything the paper reports."""
     r, ref = sweep[level], reference[level]
     assert r["z_track"][-1] == pytest.approx(ref["z_track"], rel=1e-8)

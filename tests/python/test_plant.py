@@ -34,8 +34,8 @@ def coefficients(p: dict):
     return th1, th2, b
 
 
-def exact(phys: dict, schedule, x0, times, printed_phi2=False):
-    """DOP853 (rtol = atol = 1e-12) of eq. (3) with phi of eq. (4), segment by segment."""
+def exact(phys: dict, schedule, x0, times, printed_phi2=False, rtol=1e-12, atol=1e-12):
+    """DOP853 of eq. (3) with phi of eq. (4), segment by segment."""
     th1, th2, b = coefficients(phys)
 
     def rhs(t, x, u):
@@ -51,8 +51,8 @@ def exact(phys: dict, schedule, x0, times, printed_phi2=False):
     # segment i runs from the first communication point at or after its switching time
     idx = [int(np.searchsorted(times, start - 1e-9)) for start, _ in schedule] + [len(times) - 1]
     for (_, u), i0, i1 in zip(schedule, idx, idx[1:]):
-        sol = solve_ivp(rhs, (times[i0], times[i1]), x, method="DOP853", rtol=1e-12,
-                        atol=1e-12, t_eval=times[i0:i1 + 1], args=(np.array(u),))
+        sol = solve_ivp(rhs, (times[i0], times[i1]), x, method="DOP853", rtol=rtol,
+                        atol=atol, t_eval=times[i0:i1 + 1], args=(np.array(u),))
         assert sol.success, sol.message
         out[i0:i1 + 1] = sol.y.T
         x = sol.y[:, -1]
@@ -125,3 +125,22 @@ def test_phi2_printed(plant_fmu):
     derived = exact(phys, sched, list(x0.values()), t, printed_phi2=False)
     assert np.abs(states(r) - printed).max() < TOL
     assert np.abs(printed - derived).max() > 1e3 * TOL   # the two forms are distinguishable
+
+
+def smooth_inputs(t):
+    return (8 + 4 * math.sin(0.5 * t), 6 + 3 * math.cos(0.3 * t))
+
+
+# The internal RK4 takes one substep at 1 ms (its error then comes from rounding) and enough
+# substeps at 10 and 100 ms for its tolerance; a reference at 1e-13 over 1 ms segments agrees with
+# an extended-precision RK4 to 1e-14 rad over these 20 s.
+@pytest.mark.parametrize("step,bound", [(1e-3, 1e-12), (1e-2, 1e-9), (1e-1, 1e-9)])
+def test_plant_accuracy_with_inputs_held_per_step(plant_fmu, step, bound):
+    r = cosim.run_open_loop(plant_fmu, cosim.VOLTAGES, smooth_inputs, T_END, step, cosim.STATES)
+    t = r["time"]
+    schedule = [(tk, smooth_inputs(tk)) for tk in t[:-1]]
+    ref = exact(reference_loop.physical_defaults(), schedule, (0, 0, 0, 0), t, rtol=1e-13, atol=1e-15)
+    err = np.abs(states(r)[:, :2] - ref[:, :2]).max()
+    print(f"h = {step}: max |angle - reference| over {T_END} s = {err:.2e} rad")
+    assert err <= bound, f"h = {step}: {err:.3e} rad > {bound}"
+    assert np.abs(r["yaw"]).max() > 1.0      # the scenario moves both axes

@@ -106,9 +106,9 @@ const PLANT_STEPS: usize = 500;
 /// dt = 1e-4 s puts RK4 at round-off here (the yaw reaches 9 rad): 25, 100 and 400 substeps
 /// agree within 1.2e-13 rad.
 const RK4_SUBSTEPS: usize = 100;
-/// The plant integrates each step with Dormand–Prince at relative tolerance 1e-10 (its default
-/// `solver_tolerance`), so it promises errors of order 1e-10 rad over these 500 steps; measured
-/// 1.3e-13 (derived φ2) and 2.0e-13 (printed φ2).
+/// The plant integrates each step with RK4 in substeps chosen for its default `solver_tolerance`
+/// of 1e-10, so it promises errors of order 1e-10 rad over these 500 steps (measured with the
+/// earlier Dormand–Prince integrator: 1.3e-13 derived φ2, 2.0e-13 printed φ2).
 const PLANT_TOL: f64 = 1e-9;
 
 fn plant_against_eqs_3_to_7(printed: bool) {
