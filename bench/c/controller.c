@@ -1,9 +1,10 @@
 /* QuantizedAdaptiveController in plain C: the Co-Simulation algorithm of
  * src/models/controller.rs with its defaults and value references. At a communication point
  * (whenever inputs or time changed and a value is needed) it samples: reference, backstepping
- * (9)-(23), quantizer (8), τ of (24)-(27) and the projected rates; fmi2DoStep advances the
- * estimates by the clamped Euler step of the held τ and the integrals (46)-(47). Every
- * expression keeps the Rust code's order of operations, so that the two agree to the bit. */
+ * (9)-(23), quantizer (8) and τ of (24)-(27); fmi2DoStep advances the estimates by the clamped
+ * Euler step of the held τ and the integrals (46)-(47). The projected rates (the der(...)
+ * variables) are computed only when read, as the Rust instance does. Every expression keeps
+ * the Rust code's order of operations, so that the two agree to the bit. */
 #include <stdio.h>
 #include <string.h>
 
@@ -40,6 +41,7 @@ typedef struct {
     /* 94-96 act in Model Exchange only; Co-Simulation keeps them as variables. */
     double sample_period, hysteresis, max_event_rate;
     double der[11];          /* 97-107: the projected rates of the estimates, then (46), (47) */
+    int derivatives_stale;   /* der[] predates the last sample or step */
     int initialized;
     double tau[9];           /* τ of (24)-(27) at the last sample, before Γ and projection */
 } Model;
@@ -53,7 +55,9 @@ typedef struct {
     X(57, lambda, PARAM) A6(X, 58, ref_gen, PARAM)                                                \
     A9(X, 66, hat0, PARAM) A9(X, 75, hat_min, PARAM) A9(X, 84, hat_max, PARAM)                    \
     X(93, det_b_min, PARAM) X(94, sample_period, PARAM) X(95, hysteresis, PARAM)                  \
-    X(96, max_event_rate, PARAM) A9(X, 97, der, CALC) X(106, der[9], CALC) X(107, der[10], CALC)
+    X(96, max_event_rate, PARAM) A9(X, DER_FIRST, der, CALC) X(106, der[9], CALC) X(107, der[10], CALC)
+#define DER_FIRST 97
+#define DER_LAST 107
 
 /* Initial estimates of Section IV; β̂2(0) is the row vector [−β̂2,1, β̂2,2] of eq. (23). */
 static const double HAT0_DEFAULT[9] = { 0.322, 1.8436, 0.0007, 0.4374, 0.0014, 0.0506, 0.0506, -0.0645, 0.0810 };
@@ -122,13 +126,23 @@ static void reference(const Model *m, double t, double r[6]) {
         memcpy(r, m->ref_ext, 6 * sizeof *r);
         return;
     }
+    const double w[2] = { 2.0 * PI * m->ref_gen[1], 2.0 * PI * m->ref_gen[4] };
+    double s[2], c[2];
+    s[0] = sin(w[0] * t);
+    c[0] = cos(w[0] * t);
+    /* Both axes run at the same frequency by default: one sincos serves both, as in Rust. */
+    if (w[1] == w[0]) {
+        s[1] = s[0];
+        c[1] = c[0];
+    } else {
+        s[1] = sin(w[1] * t);
+        c[1] = cos(w[1] * t);
+    }
     for (int k = 0; k < 2; k++) {
-        const double a = m->ref_gen[3 * k], f = m->ref_gen[3 * k + 1], o = m->ref_gen[3 * k + 2];
-        const double w = 2.0 * PI * f;
-        const double s = sin(w * t), c = cos(w * t);
-        r[3 * k] = o + a * s;
-        r[3 * k + 1] = a * w * c;
-        r[3 * k + 2] = -a * w * w * s;
+        const double a = m->ref_gen[3 * k], o = m->ref_gen[3 * k + 2];
+        r[3 * k] = o + a * s[k];
+        r[3 * k + 1] = a * w[k] * c[k];
+        r[3 * k + 2] = -a * w[k] * w[k] * s[k];
     }
 }
 
@@ -180,6 +194,17 @@ static void sample(Model *m, double t) {
     m->tau[6] = u2 * z3;
     m->tau[7] = u1 * z4;      /* (27) */
     m->tau[8] = u2 * z4;
+    m->derivatives_stale = 1;
+}
+
+/* The integrands of z_track (46) and u_total (47, of the applied voltages q(u)) at the last
+ * sample. */
+static double z_track_rate(const Model *m) {
+    return m->z[0] * m->z[0] + m->z[1] * m->z[1];
+}
+
+static double u_total_rate(const Model *m) {
+    return m->u[0] * m->u[0] + m->u[1] * m->u[1];
 }
 
 /* Proj{Γτ} element-wise on the box, and the integrands of (46) and (47). */
@@ -189,8 +214,9 @@ static void rates(Model *m) {
         const int blocked = (x <= m->hat_min[i] && rate < 0.0) || (x >= m->hat_max[i] && rate > 0.0);
         m->der[i] = blocked ? 0.0 : rate;
     }
-    m->der[9] = m->z[0] * m->z[0] + m->z[1] * m->z[1];
-    m->der[10] = m->u[0] * m->u[0] + m->u[1] * m->u[1];
+    m->der[9] = z_track_rate(m);
+    m->der[10] = u_total_rate(m);
+    m->derivatives_stale = 0;
 }
 
 static void model_update_parameters(Model *m) {
@@ -200,11 +226,11 @@ static void model_update_parameters(Model *m) {
         m->u_total = 0.0;
     }
     m->mu = mu(m);
+    m->derivatives_stale = 1;
 }
 
 static void model_update_outputs(Model *m, double t) {
     sample(m, t);
-    rates(m);
 }
 
 static void model_exit_initialization(Model *m, double t) {
@@ -221,8 +247,8 @@ static int model_do_step(Model *m, double t, double h, char *msg, size_t n) {
         snprintf(msg, n, "det(B_hat) would fall to %e at t = %g, below det_B_min = %e", det, t + h, m->det_b_min);
         return 1;
     }
-    const double z_track = m->z_track + h * m->der[9];  /* (46) */
-    const double u_total = m->u_total + h * m->der[10]; /* (47) */
+    const double z_track = m->z_track + h * z_track_rate(m); /* (46) */
+    const double u_total = m->u_total + h * u_total_rate(m); /* (47) */
     if (!(isfinite(z_track) && isfinite(u_total))) {
         snprintf(msg, n, "metrics became non-finite at t = %g", t + h);
         return 1;
@@ -230,10 +256,12 @@ static int model_do_step(Model *m, double t, double h, char *msg, size_t n) {
     memcpy(m->hat, hat, sizeof hat);
     m->z_track = z_track;
     m->u_total = u_total;
+    m->derivatives_stale = 1;
     return 0;
 }
 
-static int model_get(const Model *m, fmi2ValueReference vr, double *value) {
+static int model_get(Model *m, fmi2ValueReference vr, double *value) {
+    if (vr >= DER_FIRST && vr <= DER_LAST && m->derivatives_stale) rates(m);
     switch (vr) {
         VARIABLES(GET_CASE)
     default: return VR_UNKNOWN;

@@ -81,6 +81,14 @@ fn c_controller_follows_the_rust_controller_in_closed_loop() {
     let [z_track, u_total, mu] = read(&mut c, &[ctl::Z_TRACK, ctl::U_TOTAL, ctl::MU]);
     assert!(z_track > 0.0 && u_total > 0.0, "{z_track} {u_total}");
     assert_eq!(mu, read(&mut rust, &[ctl::MU])[0]);
+    // The projected rates, computed only when read: the same in both, and renewed after new
+    // inputs and after a step.
+    let t = STEPS as f64 * agreement::H;
+    for change in [|f: &mut dyn Fmu, _| f.set_real(CONTROLLER.inputs, &[0.3, 0.1, -0.2, 0.05]), |f: &mut dyn Fmu, t| f.do_step(t, agreement::H)] {
+        assert_eq!(read(&mut c, &ctl::DER), read(&mut rust, &ctl::DER));
+        assert_eq!((change(&mut c, t), change(&mut rust, t)), (abi::OK, abi::OK));
+    }
+    assert_eq!(read(&mut c, &ctl::DER), read(&mut rust, &ctl::DER));
 }
 
 #[test]
