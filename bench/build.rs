@@ -2,11 +2,15 @@ fn main() {
     println!("cargo::rerun-if-changed=c");
     let mut build = cc::Build::new();
     // -O2 whatever the cargo profile: the baselines stand for a C FMU built the usual way.
+    // Functions start on cache lines so that where the linker happens to put them (it moves
+    // whenever either file changes) does not move their figures: an edit of controller.c alone
+    // once took the plant's loop from 98 to 104 ns and its fmi2SetReal from 6.2 to 8.0 ns.
     build
         .files(["c/plant.c", "c/controller.c"])
         .include("c")
         .std("c99")
         .opt_level(2)
+        .flag("-falign-functions=64")
         .warnings(true)
         .extra_warnings(true)
         .warnings_into_errors(true);

@@ -55,9 +55,14 @@ typedef struct {
     X(57, lambda, PARAM) A6(X, 58, ref_gen, PARAM)                                                \
     A9(X, 66, hat0, PARAM) A9(X, 75, hat_min, PARAM) A9(X, 84, hat_max, PARAM)                    \
     X(93, det_b_min, PARAM) X(94, sample_period, PARAM) X(95, hysteresis, PARAM)                  \
-    X(96, max_event_rate, PARAM) A9(X, DER_FIRST, der, CALC) X(106, der[9], CALC) X(107, der[10], CALC)
-#define DER_FIRST 97
-#define DER_LAST 107
+    X(96, max_event_rate, PARAM)
+/* 97-107, computed when read. */
+#define DERIVATIVES(X) A9(X, 97, der, CALC) X(106, der[9], CALC) X(107, der[10], CALC)
+#define GET_DERIVATIVE_CASE(vr, field, kind) \
+    case vr:                                 \
+        if (m->derivatives_stale) rates(m);  \
+        *value = m->field;                   \
+        return VR_OK;
 
 /* Initial estimates of Section IV; β̂2(0) is the row vector [−β̂2,1, β̂2,2] of eq. (23). */
 static const double HAT0_DEFAULT[9] = { 0.322, 1.8436, 0.0007, 0.4374, 0.0014, 0.0506, 0.0506, -0.0645, 0.0810 };
@@ -261,9 +266,9 @@ static int model_do_step(Model *m, double t, double h, char *msg, size_t n) {
 }
 
 static int model_get(Model *m, fmi2ValueReference vr, double *value) {
-    if (vr >= DER_FIRST && vr <= DER_LAST && m->derivatives_stale) rates(m);
     switch (vr) {
         VARIABLES(GET_CASE)
+        DERIVATIVES(GET_DERIVATIVE_CASE)
     default: return VR_UNKNOWN;
     }
 }
@@ -271,6 +276,7 @@ static int model_get(Model *m, fmi2ValueReference vr, double *value) {
 static int model_set(Model *m, fmi2ValueReference vr, double value, int stepping, int *touches_parameters) {
     switch (vr) {
         VARIABLES(SET_CASE)
+        DERIVATIVES(SET_CASE)
     default: return VR_UNKNOWN;
     }
 }

@@ -287,7 +287,7 @@ fn bench(o: &Options) -> Result<(), String> {
     let library = Api::load(&o.library)?;
     println!("machine   {}; pinned to core {}", machine(), o.cpu);
     println!("library   {}", o.library.canonicalize().unwrap_or(o.library.clone()).display());
-    println!("C         {}, -O2", env!("BENCH_C_COMPILER"));
+    println!("C         {}, -O2 -falign-functions=64", env!("BENCH_C_COMPILER"));
 
     let agreement = Agreement::measure(AGREEMENT_STEPS, Some(library))?;
     println!("{}", agreement.summary());
