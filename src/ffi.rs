@@ -76,7 +76,9 @@ fn panic_caught() {
     CAUGHT_PANICS.fetch_add(1, Ordering::Relaxed);
 }
 
-/// Diagnostic export (not an FMI function): the number of panics caught at the C boundary.
+/// Test hook (not an FMI function): the number of panics caught at the C boundary. Exported by
+/// debug builds only, which the tests load; the packaged (release) binaries export fmi2* alone.
+#[cfg(debug_assertions)]
 #[unsafe(no_mangle)]
 pub extern "C" fn aero_fmu_caught_panics() -> u64 {
     CAUGHT_PANICS.load(Ordering::Relaxed)

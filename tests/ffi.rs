@@ -32,6 +32,20 @@ fn every_fmi2_function_is_exported_and_nothing_else() {
     assert_eq!(exported.len(), FUNCTIONS.len(), "{exported:?}");
 }
 
+/// The binary that goes into the .fmu (the release build of build/package.sh) exports the 44
+/// functions and nothing else: no test hook, no other symbol an importer could bind to.
+#[test]
+fn the_packaged_library_exports_only_the_fmi2_functions() {
+    let release = library_path().parent().unwrap().parent().unwrap().join("release").join("libaero_fmu.so");
+    assert!(release.exists(), "{} not built: run build/package.sh first", release.display());
+    let out = std::process::Command::new("nm").args(["-D", "--defined-only"]).arg(&release).output().expect("nm runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let exported: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().nth(2)).collect();
+    let others: Vec<&&str> = exported.iter().filter(|s| !FUNCTIONS.contains(*s)).collect();
+    assert!(others.is_empty(), "exported besides the FMI functions: {others:?}");
+    assert_eq!(exported.len(), FUNCTIONS.len(), "{exported:?}");
+}
+
 #[test]
 fn version_and_platform() {
     let lib = Library::open();
