@@ -181,14 +181,6 @@ impl Instance {
         self.fail(function, Status::Error, "internal error (panic caught); the instance must be reset or freed")
     }
 
-    /// The access of `vr` if it is a variable of type `ty`.
-    fn access(&self, function: &str, vr: ValueReference, ty: Type) -> Result<Access, Status> {
-        match self.access.get(vr as usize) {
-            Some(&a) if a.is(ty) => Ok(a),
-            _ => Err(self.wrong_reference(function, vr, ty)),
-        }
-    }
-
     /// The access of `vr`, `Access::NONE` for an unknown reference: no branch on the hot path.
     fn access_of(&self, vr: ValueReference) -> Access {
         self.access.get(vr as usize).copied().unwrap_or(Access::NONE)
@@ -308,11 +300,12 @@ impl Instance {
     /// Why fmi2Set* refuses `vr` = `x`: unknown, of another type, not settable now, not finite.
     #[cold]
     fn refuse_set(&self, function: &str, vr: ValueReference, ty: Type, x: f64) -> Status {
-        if let Err(s) = self.access(function, vr, ty) {
-            return s;
+        let access = self.access_of(vr);
+        if !access.meets(Access::readable(ty)) {
+            return self.wrong_reference(function, vr, ty);
         }
         let v = &self.info.variables[vr as usize];
-        let message = if !self.access[vr as usize].settable(self.set_phase()) {
+        let message = if !access.settable(self.set_phase()) {
             format!("{} ({:?}, {:?}) cannot be set in state {:?}", v.name, v.causality, v.variability, self.state)
         } else {
             format!("{} = {x} is not a finite number", v.name)

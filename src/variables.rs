@@ -252,10 +252,6 @@ impl Access {
         self.0 & required.0 == required.0
     }
 
-    pub fn is(self, ty: Type) -> bool {
-        self.meets(Self::readable(ty))
-    }
-
     pub fn derived(self) -> bool {
         self.0 & Self::DERIVED != 0
     }
