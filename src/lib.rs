@@ -11,6 +11,7 @@
 // Comparisons are written `!(a >= b)` on purpose where a NaN must fail the check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod cpu;
 pub mod fmi2;
 pub mod fmi3;
 pub mod fmu_state;

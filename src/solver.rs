@@ -42,21 +42,36 @@ impl core::fmt::Display for SolverError {
 /// linearisation leaves out.
 const SAFETY: f64 = 10.0;
 
+/// ‖x‖∞ of a finite x (checked before): a plain comparison, not `f64::max`, whose NaN rule
+/// costs a compare and a blend per element.
+#[inline(always)]
 fn norm<const N: usize>(x: &[f64; N]) -> f64 {
-    x.iter().fold(0.0, |m, v| m.max(v.abs()))
+    x.iter().fold(0.0, |m, v| if v.abs() > m { v.abs() } else { m })
 }
 
-/// Integrate the autonomous `dx/dt = f(x)` over a span of `h`, updating `x` only on success.
-/// `slope` is f(x), which callers usually have already; `lipschitz(x)` bounds ‖∂f/∂x‖∞ near x.
-/// Returns the number of substeps taken.
-pub fn integrate<const N: usize>(
-    mut f: impl FnMut(&[f64; N]) -> [f64; N],
-    lipschitz: impl Fn(&[f64; N]) -> f64,
-    h: f64,
-    x: &mut [f64; N],
-    slope: [f64; N],
-    tol: Tolerance,
-) -> Result<u32, SolverError> {
+/// An autonomous right-hand side dx/dt = f(x) and a bound of ‖∂f/∂x‖∞ near x. A trait
+/// rather than closures: its methods inline into a kernel compiled for more than the baseline
+/// (`cpu`), where LLVM left a closure as a call compiled for the baseline.
+pub trait Field<const N: usize> {
+    fn f(&self, x: &[f64; N]) -> [f64; N];
+    fn lipschitz(&self, x: &[f64; N]) -> f64;
+}
+
+/// A field from two closures (tests, and callers off the hot paths).
+impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N], L: Fn(&[f64; N]) -> f64> Field<N> for (F, L) {
+    fn f(&self, x: &[f64; N]) -> [f64; N] {
+        (self.0)(x)
+    }
+    fn lipschitz(&self, x: &[f64; N]) -> f64 {
+        (self.1)(x)
+    }
+}
+
+/// Integrate the autonomous `dx/dt = field.f(x)` over a span of `h`, updating `x` only on
+/// success. `slope` is f(x), which callers usually have already. Returns the number of
+/// substeps taken.
+#[inline(always)]
+pub fn integrate<const N: usize>(field: &impl Field<N>, h: f64, x: &mut [f64; N], slope: [f64; N], tol: Tolerance) -> Result<u32, SolverError> {
     let mut y = *x;
     let mut k1 = slope;
     let mut remaining = h;
@@ -67,7 +82,7 @@ pub fn integrate<const N: usize>(
         }
         // Substeps of the rest of the step, from the estimate at the current point: the
         // allowed local error over the estimated error of one step of `remaining`.
-        let l = lipschitz(&y);
+        let l = field.lipschitz(&y);
         let allowed = tol.rtol * norm(&y).max(1.0) * (1.0 / SAFETY);
         let estimate = remaining.powi(5) * (l * l) * (l * l) * norm(&k1) * (1.0 / 120.0);
         let substeps = if estimate <= allowed { 1.0 } else { libm::pow(estimate / allowed, 0.2).ceil() };
@@ -75,9 +90,9 @@ pub fn integrate<const N: usize>(
             return Err(SolverError::TooManySteps { needed: substeps, max: tol.max_substeps });
         }
         let hs = if substeps == 1.0 { remaining } else { remaining / substeps };
-        let k2 = f(&axpy(&y, 0.5 * hs, &k1));
-        let k3 = f(&axpy(&y, 0.5 * hs, &k2));
-        let k4 = f(&axpy(&y, hs, &k3));
+        let k2 = field.f(&axpy(&y, 0.5 * hs, &k1));
+        let k3 = field.f(&axpy(&y, 0.5 * hs, &k2));
+        let k4 = field.f(&axpy(&y, hs, &k3));
         let sixth = hs * (1.0 / 6.0);
         for i in 0..N {
             y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
@@ -90,7 +105,7 @@ pub fn integrate<const N: usize>(
             break;
         }
         remaining -= hs;
-        k1 = f(&y);
+        k1 = field.f(&y);
     }
     *x = y;
     Ok(taken)
@@ -113,7 +128,7 @@ mod tests {
         let exact = (-6.0f64).exp();
         let error = |rtol: f64| {
             let mut x = [1.0];
-            let n = integrate(|x| [-2.0 * x[0]], |_| 2.0, 3.0, &mut x, [-2.0], Tolerance { rtol, ..TOL }).unwrap();
+            let n = integrate(&(|x: &[f64; 1]| [-2.0 * x[0]], |_: &[f64; 1]| 2.0), 3.0, &mut x, [-2.0], Tolerance { rtol, ..TOL }).unwrap();
             assert!(n > 100, "a 3 s step at |J| = 2 must be cut into substeps, took {n}");
             (x[0] - exact).abs()
         };
@@ -126,11 +141,11 @@ mod tests {
     fn harmonic_oscillator_nearly_independent_of_call_splitting() {
         let f = |x: &[f64; 2]| [x[1], -x[0]];
         let mut whole = [1.0, 0.0];
-        integrate(f, |_| 1.0, 10.0, &mut whole, f(&[1.0, 0.0]), TOL).unwrap();
+        integrate(&(f, |_: &[f64; 2]| 1.0), 10.0, &mut whole, f(&[1.0, 0.0]), TOL).unwrap();
         let mut pieces = [1.0, 0.0];
         for _ in 0..10_000 {
             let slope = f(&pieces);
-            integrate(f, |_| 1.0, 1e-3, &mut pieces, slope, TOL).unwrap();
+            integrate(&(f, |_: &[f64; 2]| 1.0), 1e-3, &mut pieces, slope, TOL).unwrap();
         }
         // One call of 10 s takes substeps of about 6 ms; 1 ms steps are far inside the tolerance.
         assert!((whole[0] - 10f64.cos()).abs() < 5e-10, "{}", whole[0]);
@@ -142,7 +157,7 @@ mod tests {
         // One classical RK4 step of x' = -x from 1 over h: 1 - h + h²/2 - h³/6 + h⁴/24.
         let h = 1e-3;
         let mut x = [1.0];
-        assert_eq!(integrate(|x| [-x[0]], |_| 1.0, h, &mut x, [-1.0], TOL).unwrap(), 1);
+        assert_eq!(integrate(&(|x: &[f64; 1]| [-x[0]], |_: &[f64; 1]| 1.0), h, &mut x, [-1.0], TOL).unwrap(), 1);
         let rk4 = 1.0 - h + h * h / 2.0 - h * h * h / 6.0 + h * h * h * h / 24.0;
         assert!((x[0] - rk4).abs() <= 2.0 * f64::EPSILON, "{} vs {rk4}", x[0]);
     }
@@ -150,7 +165,7 @@ mod tests {
     #[test]
     fn blow_up_is_reported_and_leaves_state_untouched() {
         let mut x = [1.0];
-        let r = integrate(|x| [x[0] * x[0]], |x| 2.0 * x[0].abs(), 2.0, &mut x, [1.0], Tolerance { max_substeps: 1000, ..TOL });
+        let r = integrate(&(|x: &[f64; 1]| [x[0] * x[0]], |x: &[f64; 1]| 2.0 * x[0].abs()), 2.0, &mut x, [1.0], Tolerance { max_substeps: 1000, ..TOL });
         assert!(r.is_err());
         assert_eq!(x, [1.0]);
     }

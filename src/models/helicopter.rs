@@ -308,6 +308,8 @@ struct PitchTrig {
 }
 
 impl PitchTrig {
+    // Inlined: as a call its result came back through memory, on the step's critical path.
+    #[inline(always)]
     fn new(x0: f64) -> Self {
         let (s0, c0) = libm::sincos(x0);
         PitchTrig { x0, s0, c0 }
@@ -392,7 +394,10 @@ impl Coefficients {
     /// trigonometry.
     pub fn lipschitz(&self, x: &[f64; 4]) -> f64 {
         let (pitch_row, yaw_row) = self.mechanical_rows(x);
-        pitch_row.max(yaw_row).max(1.0)
+        // The state is finite (checked by the solver), so plain comparisons, not `f64::max`
+        // and its NaN rule, which cost the step a compare and a blend each.
+        let larger = if pitch_row > yaw_row { pitch_row } else { yaw_row };
+        if larger > 1.0 { larger } else { 1.0 }
     }
 
     /// `lipschitz` over x = [x1..x4, v1, v2] with the effects, the inputs u held: friction adds
@@ -456,27 +461,78 @@ impl Coefficients {
     }
 }
 
-/// One step of `do_step` over the states `states` of the value array `v`: `rhs(x, (sin x1, cos
-/// x1))` is the right-hand side, with the inputs held. Generic in the state count so that the
-/// paper's plant (4 states) and the plant with effects (6) share it, each compiled on its own.
+/// The right-hand side of eq. (3) over one step, the inputs held, with (sin x1, cos x1) given:
+/// the paper's plant (`PaperRhs`, 4 states) or the plant with effects (`EffectsRhs`, 6).
+trait StepRhs<const K: usize> {
+    fn at(&self, x: &[f64; K], trig: (f64, f64)) -> [f64; K];
+    fn lipschitz(&self, x: &[f64; K]) -> f64;
+}
+
+/// The paper's plant: the input terms are constant over a step, computed once.
+struct PaperRhs<'a> {
+    coeffs: &'a Coefficients,
+    input_terms: [f64; 2],
+}
+
+impl StepRhs<4> for PaperRhs<'_> {
+    #[inline(always)]
+    fn at(&self, x: &[f64; 4], trig: (f64, f64)) -> [f64; 4] {
+        self.coeffs.rhs_at(x, self.input_terms, trig)
+    }
+    #[inline(always)]
+    fn lipschitz(&self, x: &[f64; 4]) -> f64 {
+        self.coeffs.lipschitz(x)
+    }
+}
+
+/// With the effects: the lags make the thrust terms state-dependent, every stage computes them.
+struct EffectsRhs<'a> {
+    coeffs: &'a Coefficients,
+    u: [f64; 2],
+}
+
+impl StepRhs<6> for EffectsRhs<'_> {
+    #[inline(always)]
+    fn at(&self, x: &[f64; 6], trig: (f64, f64)) -> [f64; 6] {
+        self.coeffs.rhs_with_effects_at(x, self.u, trig)
+    }
+    #[inline(always)]
+    fn lipschitz(&self, x: &[f64; 6]) -> f64 {
+        self.coeffs.lipschitz_with_effects(x, self.u)
+    }
+}
+
+/// The solver's field over one step: the stages' sin/cos of the pitch follow from the first
+/// pitch's, one sincos per step.
+struct Stages<'a, R> {
+    rhs: &'a R,
+    pitch: PitchTrig,
+}
+
+impl<const K: usize, R: StepRhs<K>> solver::Field<K> for Stages<'_, R> {
+    #[inline(always)]
+    fn f(&self, x: &[f64; K]) -> [f64; K] {
+        self.rhs.at(x, self.pitch.at(x[0]))
+    }
+    #[inline(always)]
+    fn lipschitz(&self, x: &[f64; K]) -> f64 {
+        self.rhs.lipschitz(x)
+    }
+}
+
+/// One step of `do_step` over the states `states` of the value array `v`. Generic in the
+/// state count so that the paper's plant (4 states) and the plant with effects (6) share it,
+/// each compiled on its own.
 #[inline(always)]
-fn advance<const K: usize>(
-    v: &mut [f64; N],
-    h: f64,
-    states: [u32; K],
-    rhs: impl Fn(&[f64; K], (f64, f64)) -> [f64; K],
-    lipschitz: impl Fn(&[f64; K]) -> f64,
-) -> Result<(), StepFailure> {
+fn advance<const K: usize>(v: &mut [f64; N], h: f64, states: [u32; K], rhs: &impl StepRhs<K>) -> Result<(), StepFailure> {
     let tol = Tolerance { rtol: v[SOLVER_TOLERANCE as usize], max_substeps: 1_000_000 };
     let mut x = states.map(|vr| v[vr as usize]);
-    // One sincos per step: the stages' sin/cos follow from the first pitch's.
-    let base = PitchTrig::new(x[0]);
-    let slope = rhs(&x, (base.s0, base.c0));
-    let f = |x: &[f64; K]| rhs(x, base.at(x[0]));
+    let pitch = PitchTrig::new(x[0]);
+    let slope = rhs.at(&x, (pitch.s0, pitch.c0));
     // The right-hand side does not depend on time and the inputs are held, so the step is
     // integrated over exactly h in its own time. Not over (t + h) - t: that span is off by up
     // to ulp(t)/2 in every step, which over 20 s of 1 ms steps put 1e-12 rad into the yaw.
-    solver::integrate(f, lipschitz, h, &mut x, slope, tol)
+    solver::integrate(&Stages { rhs, pitch }, h, &mut x, slope, tol)
         .map_err(|e| StepFailure(format!("plant integration failed: {e}")))?;
     for (vr, value) in states.into_iter().zip(x) {
         v[vr as usize] = value;
@@ -491,6 +547,8 @@ pub struct Helicopter {
     coeffs: Coefficients,
     /// `coeffs.effects.any()`, decided once per parameter change, not per step.
     effects_on: bool,
+    /// Step with `paper_step_avx` (`cpu::avx`, decided once per instance; not FMU state).
+    avx: bool,
 }
 
 impl Helicopter {
@@ -500,6 +558,7 @@ impl Helicopter {
             v: INFO.start_values().try_into().expect("one value per variable"),
             coeffs: Coefficients { theta1: [0.0; 3], theta2: [0.0; 2], beta: [[0.0; 2]; 2], phi2_printed: false, effects: Effects::OFF },
             effects_on: false,
+            avx: crate::cpu::avx(),
         }
     }
 
@@ -535,10 +594,25 @@ impl Helicopter {
     /// build), out of line and with the flag 2.
     #[inline(never)]
     fn step_with_effects(&mut self, h: f64) -> Result<(), StepFailure> {
-        let coeffs = &self.coeffs;
         let u = self.inputs();
-        // The lags make the thrust terms state-dependent: every stage computes them.
-        advance(&mut self.v, h, STATES, |x, trig| coeffs.rhs_with_effects_at(x, u, trig), |x| coeffs.lipschitz_with_effects(x, u))
+        advance(&mut self.v, h, STATES, &EffectsRhs { coeffs: &self.coeffs, u })
+    }
+
+    /// The paper's plant: four states, the input terms once per step.
+    #[inline(always)]
+    fn paper_step(&mut self, h: f64) -> Result<(), StepFailure> {
+        let input_terms = self.coeffs.input_terms([self.r(U1), self.r(U2)]);
+        advance(&mut self.v, h, MECHANICAL_STATES, &PaperRhs { coeffs: &self.coeffs, input_terms })
+    }
+
+    /// `paper_step` compiled for AVX, to the same bits: the SSE2 build spends about a third of
+    /// the step's instructions on register copies that the three-operand forms do without
+    /// (582 instructions a step, 229 of them movapd), and the loop ran 6 % faster with them
+    /// gone (`build/bench.sh`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn paper_step_avx(&mut self, h: f64) -> Result<(), StepFailure> {
+        self.paper_step(h)
     }
 
     fn mechanical_state(&self) -> [f64; 4] {
@@ -679,10 +753,12 @@ impl Model for Helicopter {
         if self.effects_on {
             return self.step_with_effects(h);
         }
-        // The paper's plant: four states, the input terms once per step.
-        let coeffs = &self.coeffs;
-        let input_terms = coeffs.input_terms([self.r(U1), self.r(U2)]);
-        advance(&mut self.v, h, MECHANICAL_STATES, |x, trig| coeffs.rhs_at(x, input_terms, trig), |x| coeffs.lipschitz(x))
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: `avx` is set only where the processor and the OS support AVX.
+            return unsafe { self.paper_step_avx(h) };
+        }
+        self.paper_step(h)
     }
 
     /// Everything of the plant is in its value array: the integrator carries nothing from one
@@ -747,5 +823,37 @@ mod tests {
         assert_eq!([pitch, pitch_rate], [0.0, 0.0]);
         assert!((yaw_rate - (-a).exp()).abs() < 1e-10, "{yaw_rate}");
         assert!((yaw - (1.0 - (-a).exp()) / a).abs() < 1e-10, "{yaw}");
+    }
+
+    /// The AVX build of the paper's step (`paper_step_avx`) computes the baseline build's bits:
+    /// 20 s of the open-loop inputs of the accuracy tests (8 + 4 sin 0.5t, 6 + 3 cos 0.3t V,
+    /// held per step) at 1 and 10 ms, and at 100 ms, where the solver takes substeps.
+    #[test]
+    fn the_avx_step_has_the_baseline_bits() {
+        if !crate::cpu::avx() {
+            eprintln!("this processor has no AVX: the baseline step is the only one here");
+            return;
+        }
+        for h in [1e-3f64, 1e-2, 1e-1] {
+            let mut plants = [true, false].map(|avx| {
+                let mut p = Helicopter::new();
+                p.avx = avx;
+                p.v[PITCH as usize] = 0.3;
+                p.update_parameters();
+                p.exit_initialization(0.0);
+                p
+            });
+            for k in 0..(20.0 / h).round() as usize {
+                let t = k as f64 * h;
+                for p in &mut plants {
+                    p.v[U1 as usize] = 8.0 + 4.0 * (0.5 * t).sin();
+                    p.v[U2 as usize] = 6.0 + 3.0 * (0.3 * t).cos();
+                    p.do_step(t, h).unwrap();
+                }
+                let [a, b] = &plants;
+                assert_eq!(a.v.map(f64::to_bits), b.v.map(f64::to_bits), "h = {h}, step {k}");
+            }
+            assert!(plants[0].r(YAW).abs() > 1.0, "the yaw moved: {}", plants[0].r(YAW));
+        }
     }
 }
