@@ -288,6 +288,9 @@ fn bench(o: &Options) -> Result<(), String> {
     println!("machine   {}; pinned to core {}", machine(), o.cpu);
     println!("library   {}", o.library.canonicalize().unwrap_or(o.library.clone()).display());
     println!("C         {}, -O2 -falign-functions=64", env!("BENCH_C_COMPILER"));
+    // The plant's step has an AVX build, taken where the processor has AVX (same bits).
+    let kernel = if aero_fmu::cpu::avx() { "AVX (this processor has it)" } else { "baseline x86-64 (no AVX here)" };
+    println!("Rust      plant step compiled for {kernel}");
 
     let agreement = Agreement::measure(AGREEMENT_STEPS, Some(library))?;
     println!("{}", agreement.summary());

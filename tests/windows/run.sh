@@ -67,6 +67,7 @@ x86_64-w64-mingw32-gcc -O2 -Wall -Wextra -o "$out/loader.exe" "$here/loader.c"
 # shellcheck source=tests/windows/wine-env.sh
 source "$here/wine-env.sh"
 wine_prefix "$out/wineprefix"
+wine_server_hold
 wine="$WINE"
 
 P="$out/fmu/Helicopter2DOF" C="$out/fmu/QuantizedAdaptiveController"

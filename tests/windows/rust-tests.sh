@@ -28,6 +28,7 @@ s="$(t)"
 # shellcheck source=tests/windows/wine-env.sh
 source "$root/tests/windows/wine-env.sh"
 wine_prefix "$root/target/windows-test/rust-prefix"
+wine_server_hold
 echo "rust-tests: wine prefix: $(since "$s")"
 
 s="$(t)"

@@ -26,3 +26,17 @@ wine_prefix() {
     fi
     cmp -s "$dll" "$sys" || cp "$dll" "$sys"
 }
+
+# One wine server for the caller's whole run, stopped when the caller exits. Without it each
+# wine process starts a server that lingers 3 s after its last client, and a program that
+# connects while that server shuts down dies with "wine client error:0: recvmsg: Connection
+# reset by peer" (seen once between two test executables of rust-tests.sh; the executable
+# passed when run again).
+# The server's helper processes (services.exe, winedevice.exe, ...) start with the first program
+# and then live as long as the server: started here with nothing of the caller's open, or a
+# `| tee` of the caller's would wait for them for ever.
+wine_server_hold() {
+    "$WINESERVER" -p
+    trap '"$WINESERVER" -k 2>/dev/null || true' EXIT
+    "$WINE" cmd /c exit </dev/null >/dev/null 2>&1
+}
