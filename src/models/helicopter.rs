@@ -594,8 +594,25 @@ impl Helicopter {
     /// build), out of line and with the flag 2.
     #[inline(never)]
     fn step_with_effects(&mut self, h: f64) -> Result<(), StepFailure> {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: `avx` is set only where the processor and the OS support AVX.
+            return unsafe { self.effects_step_avx(h) };
+        }
+        self.effects_step(h)
+    }
+
+    #[inline(always)]
+    fn effects_step(&mut self, h: f64) -> Result<(), StepFailure> {
         let u = self.inputs();
         advance(&mut self.v, h, STATES, &EffectsRhs { coeffs: &self.coeffs, u })
+    }
+
+    /// `effects_step` compiled for AVX, to the same bits, as `paper_step_avx` is.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn effects_step_avx(&mut self, h: f64) -> Result<(), StepFailure> {
+        self.effects_step(h)
     }
 
     /// The paper's plant: four states, the input terms once per step.
@@ -825,21 +842,27 @@ mod tests {
         assert!((yaw - (1.0 - (-a).exp()) / a).abs() < 1e-10, "{yaw}");
     }
 
-    /// The AVX build of the paper's step (`paper_step_avx`) computes the baseline build's bits:
-    /// 20 s of the open-loop inputs of the accuracy tests (8 + 4 sin 0.5t, 6 + 3 cos 0.3t V,
-    /// held per step) at 1 and 10 ms, and at 100 ms, where the solver takes substeps.
+    /// The AVX builds of the step (`paper_step_avx`, `effects_step_avx`) compute the baseline
+    /// build's bits: 20 s of the open-loop inputs of the accuracy tests (8 + 4 sin 0.5t,
+    /// 6 + 3 cos 0.3t V, held per step) at 1 and 10 ms, and at 100 ms, where the solver takes
+    /// substeps; the paper's plant, and the plant with every effect on.
     #[test]
     fn the_avx_step_has_the_baseline_bits() {
         if !crate::cpu::avx() {
             eprintln!("this processor has no AVX: the baseline step is the only one here");
             return;
         }
-        for h in [1e-3f64, 1e-2, 1e-1] {
+        let effects = [(MOTOR_TIME_CONSTANT[0], 0.02), (MOTOR_TIME_CONSTANT[1], 0.03), (THRUST_NONLINEARITY, 0.3), (COULOMB_PITCH, 0.5), (COULOMB_YAW, 0.2)];
+        for (h, with_effects) in [1e-3f64, 1e-2, 1e-1].into_iter().flat_map(|h| [(h, false), (h, true)]) {
             let mut plants = [true, false].map(|avx| {
                 let mut p = Helicopter::new();
                 p.avx = avx;
                 p.v[PITCH as usize] = 0.3;
+                for (vr, value) in effects.iter().filter(|_| with_effects) {
+                    p.v[*vr as usize] = *value;
+                }
                 p.update_parameters();
+                assert_eq!(p.effects_on, with_effects);
                 p.exit_initialization(0.0);
                 p
             });
@@ -851,9 +874,9 @@ mod tests {
                     p.do_step(t, h).unwrap();
                 }
                 let [a, b] = &plants;
-                assert_eq!(a.v.map(f64::to_bits), b.v.map(f64::to_bits), "h = {h}, step {k}");
+                assert_eq!(a.v.map(f64::to_bits), b.v.map(f64::to_bits), "h = {h}, effects {with_effects}, step {k}");
             }
-            assert!(plants[0].r(YAW).abs() > 1.0, "the yaw moved: {}", plants[0].r(YAW));
+            assert!(plants[0].r(YAW).abs() > 0.5, "the yaw moved: {}", plants[0].r(YAW));
         }
     }
 }
