@@ -42,7 +42,7 @@ impl core::fmt::Display for SolverError {
 /// linearisation leaves out.
 const SAFETY: f64 = 10.0;
 
-/// ‖x‖∞ of a finite x (checked before): a plain comparison, not `f64::max`, whose NaN rule
+/// ‖x‖∞, passing over a NaN as `f64::max` does, but by a plain comparison: `f64::max`'s NaN rule
 /// costs a compare and a blend per element.
 #[inline(always)]
 fn norm<const N: usize>(x: &[f64; N]) -> f64 {

@@ -394,8 +394,9 @@ impl Coefficients {
     /// trigonometry.
     pub fn lipschitz(&self, x: &[f64; 4]) -> f64 {
         let (pitch_row, yaw_row) = self.mechanical_rows(x);
-        // The state is finite (checked by the solver), so plain comparisons, not `f64::max`
-        // and its NaN rule, which cost the step a compare and a blend each.
+        // Plain comparisons, not `f64::max` and its NaN rule, which cost the step a compare and
+        // a blend each. A NaN cannot get here: the rates and the pitch that these rows depend
+        // on enter the slope, and the solver refuses a non-finite slope first.
         let larger = if pitch_row > yaw_row { pitch_row } else { yaw_row };
         if larger > 1.0 { larger } else { 1.0 }
     }
@@ -547,7 +548,8 @@ pub struct Helicopter {
     coeffs: Coefficients,
     /// `coeffs.effects.any()`, decided once per parameter change, not per step.
     effects_on: bool,
-    /// Step with `paper_step_avx` (`cpu::avx`, decided once per instance; not FMU state).
+    /// Step with the AVX builds `paper_step_avx`, `effects_step_avx` (`cpu::avx`, decided once
+    /// per instance; not FMU state).
     avx: bool,
 }
 
@@ -624,8 +626,8 @@ impl Helicopter {
 
     /// `paper_step` compiled for AVX, to the same bits: the SSE2 build spends about a third of
     /// the step's instructions on register copies that the three-operand forms do without
-    /// (582 instructions a step, 229 of them movapd), and the loop ran 6 % faster with them
-    /// gone (`build/bench.sh`).
+    /// (582 instructions a step, 229 of them movapd). With the bookkeeping of the same change
+    /// (README, Performance) the `.so`'s loop went from 97.8 to 91.8 ns.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     fn paper_step_avx(&mut self, h: f64) -> Result<(), StepFailure> {
