@@ -57,7 +57,8 @@ pub trait Field<const N: usize> {
     fn lipschitz(&self, x: &[f64; N]) -> f64;
 }
 
-/// A field from two closures (tests, and callers off the hot paths).
+/// A field from two closures, for the tests: the models implement `Field` on their own types.
+#[cfg(test)]
 impl<const N: usize, F: Fn(&[f64; N]) -> [f64; N], L: Fn(&[f64; N]) -> f64> Field<N> for (F, L) {
     fn f(&self, x: &[f64; N]) -> [f64; N] {
         (self.0)(x)

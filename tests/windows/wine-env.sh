@@ -34,7 +34,8 @@ wine_prefix() {
 # passed when run again).
 # The server's helper processes (services.exe, winedevice.exe, ...) start with the first program
 # and then live as long as the server: started here with nothing of the caller's open, or a
-# `| tee` of the caller's would wait for them for ever.
+# `| tee` of the caller's would wait for them for ever. It sets the caller's EXIT trap (the
+# scripts that call it have none of their own).
 wine_server_hold() {
     "$WINESERVER" -p
     trap '"$WINESERVER" -k 2>/dev/null || true' EXIT
