@@ -360,10 +360,15 @@ def run_study(study: Study, on_batch: Callable[[int], None] | None = None, log=p
                 futures[f] = b
             for f in as_completed(list(futures)):
                 b = futures[f]
-                if f.status != "finished":
-                    failed_batches[b] = repr(f.exception())
+                # Not "finished" yet need not mean failed: a batch whose result sat on a worker
+                # that died since it finished is "lost", and the scheduler computes it again;
+                # result() waits for that, and raises only for a real failure.
+                try:
+                    output = f.result()
+                except Exception as e:  # noqa: BLE001 - any failure of the batch is its result
+                    failed_batches[b] = repr(e)
                     continue
-                rows = parse_output(f.result())
+                rows = parse_output(output)
                 write_part(part(b), batch_table([runs[i] for i in batches[b]], rows, b, value_names))
                 progress.update(len(rows))
                 f.release()
