@@ -10,11 +10,12 @@
 //! than a serde format: the layout is a dozen fields, and every field is validated on the way in.
 
 use crate::handle::Tagged;
-use crate::instance::{Interface, State, Version};
+use crate::instance::{Interface, Since, State, TimeFloor, Version};
 
 const MAGIC: &[u8; 8] = b"AEROFMUS";
 /// 2: the plant's integrator no longer carries a step size. 3: the FMI version that saved it.
-const VERSION: u32 = 3;
+/// 4: the earliest time fmi2SetTime / fmi3SetTime may set (`TimeFloor`).
+const VERSION: u32 = 4;
 
 #[derive(Clone, Debug, PartialEq)]
 #[repr(C)]
@@ -26,6 +27,7 @@ pub struct Snapshot {
     pub state: State,
     pub time: f64,
     pub stop_time: Option<f64>,
+    pub floor: TimeFloor,
     /// FMI 3.0: the sample clock's activation in the Event Mode the state was saved in.
     pub clock_active: bool,
     pub values: Vec<f64>,
@@ -47,6 +49,7 @@ impl Snapshot {
             state: State::Instantiated,
             time: 0.0,
             stop_time: None,
+            floor: TimeFloor::start(0.0),
             clock_active: false,
             values: Vec::new(),
             hidden: Vec::new(),
@@ -60,6 +63,10 @@ impl Snapshot {
         out.extend_from_slice(&self.time.to_le_bytes());
         out.push(self.stop_time.is_some() as u8);
         out.extend_from_slice(&self.stop_time.unwrap_or(0.0).to_le_bytes());
+        out.extend_from_slice(&self.floor.earliest.to_le_bytes());
+        out.push(self.floor.since as u8);
+        out.push(self.floor.last_completed.is_some() as u8);
+        out.extend_from_slice(&self.floor.last_completed.unwrap_or(0.0).to_le_bytes());
         out.push(self.clock_active as u8);
         for list in [&self.values, &self.hidden] {
             out.extend_from_slice(&(list.len() as u32).to_le_bytes());
@@ -125,18 +132,28 @@ impl Snapshot {
         let time = r.f64()?;
         let stop_defined = r.u8()?;
         let stop = r.f64()?;
+        let earliest = r.f64()?;
+        let since = match r.u8()? {
+            0 => Since::StartTime,
+            1 => Since::CompletedIntegratorStep,
+            2 => Since::EnterEventMode,
+            _ => return Err("invalid time bound code".into()),
+        };
+        let completed_defined = r.u8()?;
+        let completed = r.f64()?;
         let clock_active = r.u8()?;
         let values = r.f64s()?;
         let hidden = r.f64s()?;
-        if !r.0.is_empty() || stop_defined > 1 || clock_active > 1 {
+        if !r.0.is_empty() || stop_defined > 1 || completed_defined > 1 || clock_active > 1 {
             return Err("malformed payload".into());
         }
         // Values may be non-finite: an output overflows for absurd (finite) inputs, and a state
         // saved then must come back as it was. Corruption is the checksum's business.
-        if !time.is_finite() {
+        if !(time.is_finite() && earliest.is_finite() && completed.is_finite()) {
             return Err("non-finite time".into());
         }
-        Ok(Snapshot { tag: Self::TAG, guid, version, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), clock_active: clock_active == 1, values, hidden })
+        let floor = TimeFloor { earliest, since, last_completed: (completed_defined == 1).then_some(completed) };
+        Ok(Snapshot { tag: Self::TAG, guid, version, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), floor, clock_active: clock_active == 1, values, hidden })
     }
 }
 

@@ -7,7 +7,7 @@
 use crate::fmu_state::Snapshot;
 use crate::handle::Tagged;
 use crate::logger::Logger;
-use crate::model::{ClockTick, Drive, EventUpdate, Model, ModelInfo};
+use crate::model::{Drive, EventUpdate, Model, ModelInfo, SampleClock};
 use crate::models::AnyModel;
 use crate::status::Status;
 use crate::variables::{Access, SetPhase, Type, ValueReference};
@@ -96,6 +96,8 @@ pub struct Instance {
     pub state: State,
     time: f64,
     stop_time: Option<f64>,
+    /// Model Exchange: how far back fmi2SetTime / fmi3SetTime may go.
+    floor: TimeFloor,
     /// Parameters were written since calculated values were last derived.
     parameters_dirty: bool,
     /// The classes of calculated values that are out of date, in the bits of `Access`, so
@@ -112,6 +114,64 @@ pub struct Instance {
 }
 
 pub type Outcome = Result<Status, Status>;
+
+/// Model Exchange: the earliest time fmi2SetTime / fmi3SetTime may set. FMI 3.0 §3.2.1
+/// (fmi3SetTime): "time must be larger or equal to startTime, the time at the second last call
+/// to fmi3CompletedIntegratorStep, the time at the last call to fmi3EnterEventMode". FMI 2.0
+/// §3.2.2 (fmi2CompletedIntegratorStep) says it in words: "it is not allowed to go back in
+/// time over the previous fmi2CompletedIntegratorStep or the previous fmi2EnterEventMode
+/// call", read as FMI 3.0 states it (the previous step of the one just completed), and the
+/// start time, since initialization ends in Event Mode. The earliest time is kept as one
+/// number and what set it, with the last completed step, which becomes a bound at the next.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeFloor {
+    pub earliest: f64,
+    pub since: Since,
+    pub last_completed: Option<f64>,
+}
+
+/// Which rule set `TimeFloor::earliest`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Since {
+    StartTime = 0,
+    CompletedIntegratorStep = 1,
+    EnterEventMode = 2,
+}
+
+impl TimeFloor {
+    pub fn start(t: f64) -> TimeFloor {
+        TimeFloor { earliest: t, since: Since::StartTime, last_completed: None }
+    }
+
+    fn raise(&mut self, t: f64, since: Since) {
+        if t >= self.earliest {
+            (self.earliest, self.since) = (t, since);
+        }
+    }
+
+    fn completed_step(&mut self, t: f64) {
+        if let Some(previous) = self.last_completed {
+            self.raise(previous, Since::CompletedIntegratorStep);
+        }
+        self.last_completed = Some(t);
+    }
+
+    fn event(&mut self, t: f64) {
+        self.raise(t, Since::EnterEventMode);
+    }
+
+    /// The message for a time before the floor, in the terms of the instance's version.
+    fn refusal(&self, t: f64, version: Version) -> String {
+        let (v, earliest) = (version as u8, self.earliest);
+        match self.since {
+            Since::StartTime => format!("time = {t} is before the start time {earliest}"),
+            Since::CompletedIntegratorStep => format!(
+                "time = {t} is before {earliest}, the time of the second last fmi{v}CompletedIntegratorStep: going back over a completed integrator step is not allowed"),
+            Since::EnterEventMode => format!(
+                "time = {t} is before {earliest}, the time of the last fmi{v}EnterEventMode: going back in time over an event is not allowed"),
+        }
+    }
+}
 
 // SAFETY: #[repr(C)] with the u64 tag first.
 unsafe impl Tagged for Instance {
@@ -131,6 +191,7 @@ impl Instance {
             state: State::Instantiated,
             time: 0.0,
             stop_time: None,
+            floor: TimeFloor::start(0.0),
             parameters_dirty: true,
             stale: Access::CALCULATED,
             logging_on,
@@ -162,7 +223,8 @@ impl Instance {
     /// but not pass.
     fn next_tick(&self) -> Option<(f64, f64)> {
         let clock = self.info.clock.as_ref().filter(|_| self.event_mode)?;
-        Some((self.model.next_sample()?, self.model.values()[clock.period as usize]))
+        let period = self.model.values()[clock.period as usize];
+        Some((self.model.schedule()?.next(period), period))
     }
 
     /// Event mode of Co-Simulation: the last step ended at a tick of the sample clock, which the
@@ -363,6 +425,7 @@ impl Instance {
         }
         self.time = start;
         self.stop_time = stop;
+        self.floor = TimeFloor::start(start);
         self.mark_stale();
         Ok(Status::Ok)
     }
@@ -482,6 +545,7 @@ impl Instance {
         snap.state = self.state;
         snap.time = self.time;
         snap.stop_time = self.stop_time;
+        snap.floor = self.floor;
         snap.clock_active = self.clock_active;
         snap.values.clear();
         snap.values.extend_from_slice(self.model.values());
@@ -499,6 +563,7 @@ impl Instance {
         self.state = snap.state;
         self.time = snap.time;
         self.stop_time = snap.stop_time;
+        self.floor = snap.floor;
         self.clock_active = snap.clock_active;
         // Calculated parameters are in the snapshot, but a model may keep what it derives from
         // them outside the value array (the plant's coefficients): derive again, to the same bits.
@@ -547,18 +612,13 @@ impl Instance {
 
     /// fmi2NewDiscreteStates, fmi3UpdateDiscreteStates: the model's event update at the
     /// current time. An event storm or another failure gives Discard with `terminate` set.
-    /// FMI 2.0 schedules the samples as time events; in FMI 3.0 they follow the clock, which
-    /// the update deactivates (§2.3: "Any Clock active during fmi3UpdateDiscreteStates must be
-    /// deactivated by the FMU itself").
+    /// A sampled-data model takes the sample due now in either version (`SampleSchedule`);
+    /// the update deactivates the FMI 3.0 clock (§2.3: "Any Clock active during
+    /// fmi3UpdateDiscreteStates must be deactivated by the FMU itself").
     pub fn new_discrete_states(&mut self, function: &str) -> Result<EventUpdate, Status> {
         self.refresh();
-        let clock = match (self.version, self.clock_active) {
-            (Version::Fmi2, _) => ClockTick::Scheduled,
-            (Version::Fmi3, true) => ClockTick::Active,
-            (Version::Fmi3, false) => ClockTick::Inactive,
-        };
         self.clock_active = false;
-        match self.model.event_update(self.time, clock) {
+        match self.model.event_update(self.time) {
             Ok(update) => {
                 self.mark_stale();
                 Ok(update)
@@ -570,13 +630,37 @@ impl Instance {
         }
     }
 
+    /// fmi2SetTime, fmi3SetTime: within the bounds of `TimeFloor` and, with a stop time,
+    /// not past it. Refused here, before anything is computed at that time, rather than at
+    /// the first computation: the importer learns it at the call that moved time, and no value
+    /// of the instance ever belongs to a time the standard does not let it compute.
     pub fn set_time(&mut self, function: &str, t: f64) -> Outcome {
         if !t.is_finite() {
             return Err(self.fail(function, Status::Error, &format!("time = {t} is not finite")));
         }
+        if t < self.floor.earliest {
+            return Err(self.fail(function, Status::Error, &self.floor.refusal(t, self.version)));
+        }
+        if let Some(stop) = self.stop_time
+            && t > stop + Self::slack(t, 0.0)
+        {
+            return Err(self.fail(function, Status::Error, &format!(
+                "time = {t} is past the stop time {stop}: with stopTimeDefined, computing past stopTime is not allowed")));
+        }
         self.time = t;
         self.mark_stale();
         Ok(Status::Ok)
+    }
+
+    /// fmi2CompletedIntegratorStep, fmi3CompletedIntegratorStep: the step to the current time
+    /// is accepted, and the one before it can no longer be gone back over.
+    pub fn completed_integrator_step(&mut self) {
+        self.floor.completed_step(self.time);
+    }
+
+    /// Event Mode entered at the current time: time cannot go back before it.
+    pub fn entered_event_mode(&mut self) {
+        self.floor.event(self.time);
     }
 
     fn check_length(&self, function: &str, what: &str, n: usize, expected: usize) -> Result<(), Status> {
@@ -702,10 +786,30 @@ impl Instance {
         }
     }
 
+    /// fmi3SetClock: an activation only at a tick of the clock (`SampleSchedule::on_tick`);
+    /// the sample itself is the event update's, which takes it at its time either way.
     pub fn set_clock(&mut self, function: &str, vr: ValueReference, active: bool) -> Outcome {
-        self.clock(function, vr)?;
+        let clock = self.clock(function, vr)?;
+        if active && let Err(message) = self.activation(clock) {
+            return Err(self.fail(function, Status::Error, &message));
+        }
         self.clock_active = active;
         Ok(Status::Ok)
+    }
+
+    /// Why the clock cannot be activated now, if it cannot.
+    fn activation(&self, clock: &SampleClock) -> Result<(), String> {
+        let period = self.model.values()[clock.period as usize];
+        let name = self.info.variables[clock.period as usize].name;
+        let Some(schedule) = self.model.schedule() else {
+            return Err(format!("{name} = {period}: the clock {} does not tick in this run (fmi3GetIntervalDecimal returns fmi3Discard), so it cannot be activated", clock.name));
+        };
+        if !schedule.on_tick(self.time, period) {
+            return Err(format!(
+                "activated at t = {}, between its ticks at {} and {}: the clock {} is time-based (interval {name} = {period}, shift 0) and is activated only at its ticks",
+                self.time, schedule.last(period), schedule.next(period), clock.name));
+        }
+        Ok(())
     }
 
     pub fn clock_active(&self, function: &str, vr: ValueReference) -> Result<bool, Status> {

@@ -50,17 +50,6 @@ pub enum Drive {
     ModelExchange,
 }
 
-/// How a sampled-data model learns of its samples in an event update: FMI 2.0 has no clocks,
-/// so the model schedules them itself as time events (`Scheduled`); in FMI 3.0 the importer
-/// activates the model's `SampleClock` at each tick (`Active`), and an update without the
-/// clock (`Inactive`) does not sample.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ClockTick {
-    Scheduled,
-    Active,
-    Inactive,
-}
-
 /// What fmi2NewDiscreteStates / fmi3UpdateDiscreteStates report.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EventUpdate {
@@ -90,8 +79,10 @@ pub trait Model: Send {
     /// Called once after instantiation: which master drives this model.
     fn configure(&mut self, _drive: Drive) {}
 
-    /// A sampled-data model between its samples: the time of the next one.
-    fn next_sample(&self) -> Option<f64> {
+    /// A sampled-data model, while it samples on its schedule (Model Exchange, Co-Simulation
+    /// with event mode, after initialization): the samples taken. The instance reads the period
+    /// from the clock's parameter.
+    fn schedule(&self) -> Option<&SampleSchedule> {
         None
     }
 
@@ -132,9 +123,10 @@ pub trait Model: Send {
     /// Model Exchange: the event indicators at the current values.
     fn event_indicators(&mut self, _t: f64, _out: &mut [f64]) {}
 
-    /// Model Exchange, Event Mode: update the discrete states at time `t`, the samples of a
-    /// sampled-data model as `clock` says.
-    fn event_update(&mut self, _t: f64, _clock: ClockTick) -> Result<EventUpdate, StepFailure> {
+    /// Event Mode: update the discrete states at time `t`; a sampled-data model takes the
+    /// sample that is due at `t` (`SampleSchedule::due`), however the importer came to the
+    /// event.
+    fn event_update(&mut self, _t: f64) -> Result<EventUpdate, StepFailure> {
         Ok(EventUpdate::default())
     }
 
@@ -153,6 +145,13 @@ pub trait Model: Send {
 /// The samples of a sampled-data model in Model Exchange and in FMI 3.0 Co-Simulation with
 /// Event Mode: sample k is due at t0 + k·T, computed from k so that the times do not drift.
 /// `index` is the last sample taken; the sample of initialization is sample 0.
+///
+/// The same schedule serves every importer, in both versions: each event update reports the
+/// next sample time as a time event (nextEventTime), and the sample due at an event is taken
+/// whether the importer came for that time event, for the clock's tick (FMI 3.0, fmi3SetClock:
+/// the clock's ticks are the same times) or for both, once per tick. FMI 3.0 counts
+/// nextEventTime and the clock's interval alike as announcements of time events (§2.3, Event
+/// Mode), so an importer that knows nothing of clocks still samples at every tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SampleSchedule {
     pub t0: f64,
@@ -170,12 +169,22 @@ impl SampleSchedule {
         self.t0 + (self.index + 1.0) * period
     }
 
-    /// Is a sample due in an event update at t? FMI 2.0's time events (`Scheduled`) and FMI
-    /// 3.0's clock ticks (`Active`) alike, within a billionth of the period; a tick at the
-    /// initial time finds the sample of initialization already taken, as FMI 2.0's first event
-    /// does.
-    pub fn due(&self, t: f64, period: f64, clock: ClockTick) -> bool {
-        clock != ClockTick::Inactive && t >= self.next(period) - 1e-9 * period
+    /// The time of the last sample taken.
+    pub fn last(&self, period: f64) -> f64 {
+        self.t0 + self.index * period
+    }
+
+    /// Is the next sample due at t (within a billionth of the period, the rounding of an
+    /// importer's time; an event after its time takes it late, as nextEventTime allows)?
+    pub fn due(&self, t: f64, period: f64) -> bool {
+        t >= self.next(period) - 1e-9 * period
+    }
+
+    /// May the clock be activated at t? At the tick of the sample due, or again at the tick
+    /// of the sample just taken (the time event came first, or initialization took it), which
+    /// takes no second sample.
+    pub fn on_tick(&self, t: f64, period: f64) -> bool {
+        self.due(t, period) || (t - self.last(period)).abs() <= 1e-9 * period
     }
 
     /// A sample was taken at t: the index of the sample time at or just before t.
@@ -183,17 +192,15 @@ impl SampleSchedule {
         self.index = ((t - self.t0) / period + 1e-6).floor();
     }
 
-    /// What the event update at t reports: the next sample time as a time event in FMI 2.0
-    /// (with a clock the importer schedules the ticks from its interval); a failure where time
-    /// cannot resolve the period, since the importer would be handed the same event time for
-    /// ever.
-    pub fn update(&self, t: f64, period: f64, clock: ClockTick) -> Result<EventUpdate, StepFailure> {
+    /// What the event update at t reports: the next sample time as a time event; a failure
+    /// only where time cannot resolve the period (the next sample time would not lie after t),
+    /// since the importer would be handed the same event time for ever.
+    pub fn update(&self, t: f64, period: f64) -> Result<EventUpdate, StepFailure> {
         let following = self.next(period);
         if !(following > t) {
             return Err(StepFailure(format!(
                 "sample_period = {period} is below the resolution of time at t = {t}: the next sample time would not advance")));
         }
-        let next_event_time = (clock == ClockTick::Scheduled).then_some(following);
-        Ok(EventUpdate { states_changed: false, next_event_time })
+        Ok(EventUpdate { states_changed: false, next_event_time: Some(following) })
     }
 }

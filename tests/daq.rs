@@ -453,8 +453,9 @@ fn model_exchange_samples_at_its_time_events_as_co_simulation_does() {
     assert_eq!(got, reference);
 }
 
-/// FMI 3.0: Model Exchange and Co-Simulation with Event Mode, the importer activating the clock
-/// `sample` at each tick, take the same samples as plain FMI 2.0 Co-Simulation; plain FMI 3.0
+/// FMI 3.0: Model Exchange and Co-Simulation with Event Mode take the same samples as plain
+/// FMI 2.0 Co-Simulation, whether the importer activates the clock `sample` at each tick or
+/// knows nothing of clocks and comes for the time events (nextEventTime) alone; plain FMI 3.0
 /// Co-Simulation too.
 #[test]
 fn the_fmi3_clock_takes_the_same_samples() {
@@ -467,7 +468,7 @@ fn the_fmi3_clock_takes_the_same_samples() {
         unsafe { assert_eq!((fmi3.get_float64)(c, MEAS.as_ptr(), 4, y.as_mut_ptr(), 4), OK) };
         y
     };
-    for (me, events) in [(true, false), (false, true), (false, false)] {
+    for (me, events, activate) in [(true, false, true), (true, false, false), (false, true, true), (false, true, false), (false, false, false)] {
         let env = 1115;
         let c = if me { fmi3.instantiate_me(ID, env) } else { fmi3.instantiate_cs_with(ID, env, events) };
         assert!(!c.is_null());
@@ -500,8 +501,11 @@ fn the_fmi3_clock_takes_the_same_samples() {
                     assert_eq!((fmi3.enter_event_mode)(c), OK);
                 }
                 assert_eq!((fmi3.set_float64)(c, TRUE.as_ptr(), 4, truth(k).as_ptr(), 4), OK);
-                assert_eq!((fmi3.set_clock)(c, &clock, 1, &true), OK);
-                assert_eq!(fmi3.update(c), (OK, None), "the clock's ticks are the importer's");
+                if activate {
+                    assert_eq!((fmi3.set_clock)(c, &clock, 1, &true), OK, "{:?}", messages(env));
+                }
+                let next = (k as f64 + 1.0) * H;
+                assert_eq!(fmi3.update(c), (OK, Some(next)), "the next tick as a time event, ME {me}, clock {activate}: {:?}", messages(env));
                 got.push(read(c));
                 if me {
                     assert_eq!((fmi3.enter_continuous_time_mode)(c), OK);
@@ -512,6 +516,6 @@ fn the_fmi3_clock_takes_the_same_samples() {
             }
             (fmi3.free)(c);
         }
-        assert_eq!(got, reference, "ME {me}, event mode {events}");
+        assert_eq!(got, reference, "ME {me}, event mode {events}, clock activated {activate}");
     }
 }

@@ -354,11 +354,23 @@ fn fmu_state_restores_within_its_version_and_is_refused_by_the_other() {
 
 /// Model Exchange, the controller's sampled mode at 1 ms over 50 s with l = 1 against a plant
 /// held by explicit Euler steps of its own ME instance: FMI 2.0 schedules the samples as time
-/// events (nextEventTime), FMI 3.0 has the importer activate the clock at each tick in Event
-/// Mode (fmi3SetClock, fmi3UpdateDiscreteStates, no nextEventTime). q(u) must agree bit for
-/// bit at every sample and the states too; the clock's interval is sample_period.
+/// events (nextEventTime); FMI 3.0 announces the same time events, and the importer either
+/// activates the clock at each tick in Event Mode as well (`activate`) or knows nothing of
+/// clocks. q(u) must agree bit for bit at every sample and the states too; the clock's
+/// interval is sample_period.
 #[test]
 fn the_clocked_controller_equals_the_fmi2_sampled_mode() {
+    clocked_controller_against_fmi2(true, 610);
+}
+
+/// The same without fmi3SetClock: an importer that knows nothing of clocks samples at the
+/// time events alone.
+#[test]
+fn the_controller_without_clock_activation_equals_the_fmi2_sampled_mode() {
+    clocked_controller_against_fmi2(false, 620);
+}
+
+fn clocked_controller_against_fmi2(activate: bool, env: usize) {
     let (fmi, fmi3) = (Fmi::load(), Fmi3::load());
     let me2 = Me2::load(&fmi.lib);
     let l = [(controller::L[0], 1.0), (controller::L[1], 1.0)];
@@ -369,16 +381,16 @@ fn the_clocked_controller_equals_the_fmi2_sampled_mode() {
     // The plant's state is integrated by the test (explicit Euler on the same right-hand side,
     // which the controller sees only through its inputs); both runs drive the controller with
     // the same x(t) sequence, computed from the FMI 2.0 run's u.
-    let plant = fmi.instantiate_me("Helicopter2DOF", 610);
+    let plant = fmi.instantiate_me("Helicopter2DOF", env);
     fmi.initialize(plant, 0.0);
     unsafe {
         let mut info = EventInfo::default();
         assert_eq!((me2.new_discrete_states)(plant, &mut info), OK);
         assert_eq!((me2.enter_continuous_time_mode)(plant), OK);
     }
-    let c2 = fmi.instantiate_me("QuantizedAdaptiveController", 610);
+    let c2 = fmi.instantiate_me("QuantizedAdaptiveController", env);
     fmi.initialize_with(c2, 0.0, &l);
-    let c3 = fmi3.instantiate_me("QuantizedAdaptiveController", 611);
+    let c3 = fmi3.instantiate_me("QuantizedAdaptiveController", env + 1);
     fmi3.initialize_with(c3, 0.0, &l);
 
     let mut interval = 0.0;
@@ -412,8 +424,10 @@ fn the_clocked_controller_equals_the_fmi2_sampled_mode() {
                 assert_eq!(expected, t, "FMI 2.0 asked for this event at {expected}");
             }
             next2 = Some(info.next_event_time);
-            assert_eq!((fmi3.set_clock)(c3, &clock, 1, &true), OK);
-            assert_eq!(fmi3.update(c3), (OK, None), "the clock, not nextEventTime, schedules the samples");
+            if activate {
+                assert_eq!((fmi3.set_clock)(c3, &clock, 1, &true), OK);
+            }
+            assert_eq!(fmi3.update(c3), (OK, Some(info.next_event_time)), "FMI 3.0 announces the FMI 2.0 time events");
             assert_eq!((fmi.get_real)(c2, CTRL_U.as_ptr(), 2, u2.as_mut_ptr()), OK);
             assert_eq!((fmi3.get_float64)(c3, CTRL_U.as_ptr(), 2, u3.as_mut_ptr(), 2), OK);
             assert_eq!(u2.map(f64::to_bits), u3.map(f64::to_bits), "q(u) at t = {t}");
@@ -616,13 +630,25 @@ fn child_continues_from_serialized_fmi3_state() {
 /// where the first sample is taken). A step over a tick is discarded.
 #[test]
 fn the_event_mode_loop_equals_plain_co_simulation() {
+    event_mode_loop(true, 616);
+}
+
+/// The same in an importer that never calls fmi3SetClock (the reproduction of a clock-unaware
+/// importer: Reference-FMUs' fmusim with --event-mode-used): the event the step asks for takes
+/// the sample, and fmi3UpdateDiscreteStates announces the next tick as a time event.
+#[test]
+fn the_event_mode_loop_without_clock_activation_equals_plain_co_simulation() {
+    event_mode_loop(false, 622);
+}
+
+fn event_mode_loop(activate: bool, env: usize) {
     let (fmi, fmi3) = (Fmi::load(), Fmi3::load());
     let n = loop_steps();
-    let (trace2, plant2, ctrl2) = fmi2_paper_loop(&fmi, n, 616);
+    let (trace2, plant2, ctrl2) = fmi2_paper_loop(&fmi, n, env);
     let clock = controller::SAMPLE_CLOCK;
-    let p = fmi3.instantiate_cs("Helicopter2DOF", 617);
-    let c = fmi3.instantiate_cs_with("QuantizedAdaptiveController", 617, true);
-    assert!(!c.is_null(), "{:?}", messages(617));
+    let p = fmi3.instantiate_cs("Helicopter2DOF", env + 1);
+    let c = fmi3.instantiate_cs_with("QuantizedAdaptiveController", env + 1, true);
+    assert!(!c.is_null(), "{:?}", messages(env + 1));
     fmi3.initialize_with(p, 0.0, &[]);
     let enter_step_mode: unsafe extern "C" fn(Component) -> c_int = unsafe { fmi3.lib.get("fmi3EnterStepMode") };
     let (mut x, mut u) = ([0.0; 4], [0.0; 2]);
@@ -645,8 +671,10 @@ fn the_event_mode_loop_equals_plain_co_simulation() {
                 assert_eq!((fmi3.enter_event_mode)(c), OK);
             }
             assert_eq!((fmi3.set_float64)(c, CTRL_IN.as_ptr(), 4, x.as_ptr(), 4), OK);
-            assert_eq!((fmi3.set_clock)(c, &clock, 1, &true), OK);
-            assert_eq!(fmi3.update(c), (OK, None));
+            if activate {
+                assert_eq!((fmi3.set_clock)(c, &clock, 1, &true), OK);
+            }
+            assert_eq!(fmi3.update(c), (OK, Some((k + 1) as f64 * H)), "{:?}", messages(env + 1));
             assert_eq!((fmi3.get_float64)(c, CTRL_U.as_ptr(), 2, u.as_mut_ptr(), 2), OK);
             assert_eq!(enter_step_mode(c), OK);
             assert_eq!((fmi3.set_float64)(p, PLANT_U.as_ptr(), 2, u.as_ptr(), 2), OK);
@@ -664,12 +692,12 @@ fn the_event_mode_loop_equals_plain_co_simulation() {
     assert_eq!(fmi3.reals(c, &controller::VARIABLES), ctrl2);
     // Half a period ends before the tick (no event), and a step past the tick is discarded.
     unsafe { assert_eq!(enter_step_mode(c), ERROR, "already in Step Mode") };
-    let c2 = fmi3.instantiate_cs_with("QuantizedAdaptiveController", 618, true);
+    let c2 = fmi3.instantiate_cs_with("QuantizedAdaptiveController", env + 2, true);
     fmi3.initialize_with(c2, 0.0, &L1);
     unsafe { assert_eq!(enter_step_mode(c2), OK) };
     assert_eq!(fmi3.step_events(c2, 0.0, 0.5 * H), (OK, false, 0.5 * H));
     assert_eq!(fmi3.step_events(c2, 0.5 * H, H).0, DISCARD);
-    assert!(messages(618).iter().any(|m| m.0 == DISCARD && m.2.contains("would pass the sample clock's tick")), "{:?}", messages(618));
+    assert!(messages(env + 2).iter().any(|m| m.0 == DISCARD && m.2.contains("would pass the sample clock's tick")), "{:?}", messages(env + 2));
     assert_eq!(fmi3.step_events(c2, 0.5 * H, 0.5 * H), (OK, true, H));
     unsafe {
         (fmi3.free)(p);

@@ -144,7 +144,9 @@ pub fn other_status(inst: &Instance, function: &str, kind: i32) -> Status {
 // Model Exchange
 
 pub fn enter_event_mode(inst: &mut Instance) -> Outcome {
-    transition(inst, "fmi2EnterEventMode", Interface::ModelExchange, allowed::ENTER_EVENT, Some(State::EventMode))
+    transition(inst, "fmi2EnterEventMode", Interface::ModelExchange, allowed::ENTER_EVENT, Some(State::EventMode))?;
+    inst.entered_event_mode();
+    Ok(Status::Ok)
 }
 
 crate::skin::checked_calls! {
@@ -164,5 +166,7 @@ pub fn enter_continuous_time_mode(inst: &mut Instance) -> Outcome {
 }
 
 pub fn completed_integrator_step(inst: &mut Instance) -> Outcome {
-    transition(inst, "fmi2CompletedIntegratorStep", Interface::ModelExchange, allowed::CONTINUOUS, None)
+    transition(inst, "fmi2CompletedIntegratorStep", Interface::ModelExchange, allowed::CONTINUOUS, None)?;
+    inst.completed_integrator_step();
+    Ok(Status::Ok)
 }

@@ -96,6 +96,7 @@ pub fn enter_event_mode(inst: &mut Instance) -> Outcome {
         return Err(inst.fail(F, Status::Error, "eventModeUsed is false for this instance"));
     }
     inst.state = State::EventMode;
+    inst.entered_event_mode();
     Ok(Status::Ok)
 }
 
@@ -260,7 +261,9 @@ pub fn enter_continuous_time_mode(inst: &mut Instance) -> Outcome {
 }
 
 pub fn completed_integrator_step(inst: &mut Instance) -> Outcome {
-    transition(inst, "fmi3CompletedIntegratorStep", Interface::ModelExchange, allowed::CONTINUOUS, None)
+    transition(inst, "fmi3CompletedIntegratorStep", Interface::ModelExchange, allowed::CONTINUOUS, None)?;
+    inst.completed_integrator_step();
+    Ok(Status::Ok)
 }
 
 pub fn number_of_states(inst: &Instance) -> Result<usize, Status> {

@@ -12,7 +12,7 @@
 //! branches the model evaluates; `Controller::column` states the choices at the quantizer's
 //! jumps, the projection's bounds and per mode, controller.html documents them.
 
-use crate::model::{ClockTick, Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
+use crate::model::{Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
 use crate::models::helicopter::{regressor_jacobian, regressors, regressors_at};
 use crate::variables::{Causality, Variable};
 use core::f64::consts::PI;
@@ -594,8 +594,8 @@ impl Model for Controller {
         self.drive = drive;
     }
 
-    fn next_sample(&self) -> Option<f64> {
-        (self.initialized && self.mode() == Mode::Sampled).then(|| self.schedule.next(self.r(SAMPLE_PERIOD)))
+    fn schedule(&self) -> Option<&SampleSchedule> {
+        (self.initialized && self.mode() == Mode::Sampled).then_some(&self.schedule)
     }
 
     fn validate(&self) -> Result<(), String> {
@@ -702,16 +702,16 @@ impl Model for Controller {
         }
     }
 
-    fn event_update(&mut self, t: f64, clock: ClockTick) -> Result<EventUpdate, StepFailure> {
+    fn event_update(&mut self, t: f64) -> Result<EventUpdate, StepFailure> {
         match self.mode() {
             Mode::CoSimulation => Ok(EventUpdate::default()),
             Mode::Sampled => {
                 let period = self.r(SAMPLE_PERIOD);
-                if self.schedule.due(t, period, clock) {
+                if self.schedule.due(t, period) {
                     self.schedule.taken(t, period);
                     self.sample(t, true);
                 }
-                self.schedule.update(t, period, clock)
+                self.schedule.update(t, period)
             }
             Mode::Continuous => {
                 // u is current: the instance refreshed the outputs before this call, and marks

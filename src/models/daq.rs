@@ -15,7 +15,7 @@
 //! The voltage path u = sat(u_cmd) is memoryless and follows u_cmd at once in every mode (the
 //! controller's q(u) is already held between its samples; see daq.html).
 
-use crate::model::{ClockTick, Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
+use crate::model::{Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
 use crate::variables::Variable;
 use core::f64::consts::TAU;
 
@@ -374,8 +374,8 @@ impl Model for Daq {
         self.drive = drive;
     }
 
-    fn next_sample(&self) -> Option<f64> {
-        (self.initialized && self.sampled()).then(|| self.schedule.next(self.r(SAMPLE_PERIOD)))
+    fn schedule(&self) -> Option<&SampleSchedule> {
+        (self.initialized && self.sampled()).then_some(&self.schedule)
     }
 
     fn validate(&self) -> Result<(), String> {
@@ -436,12 +436,12 @@ impl Model for Daq {
         Ok(())
     }
 
-    fn event_update(&mut self, t: f64, clock: ClockTick) -> Result<EventUpdate, StepFailure> {
+    fn event_update(&mut self, t: f64) -> Result<EventUpdate, StepFailure> {
         if !self.sampled() {
             return Ok(EventUpdate::default());
         }
         let period = self.r(SAMPLE_PERIOD);
-        if self.schedule.due(t, period, clock) {
+        if self.schedule.due(t, period) {
             let before = (self.pending, MEAS.map(|vr| self.r(vr)));
             self.evaluate(t);
             if let Err(e) = self.pending_finite() {
@@ -455,7 +455,7 @@ impl Model for Daq {
             self.commit(t);
             self.schedule.taken(t, period);
         }
-        self.schedule.update(t, period, clock)
+        self.schedule.update(t, period)
     }
 
     fn save_hidden(&self, out: &mut Vec<f64>) {

@@ -5,7 +5,7 @@ pub mod controller;
 pub mod daq;
 pub mod helicopter;
 
-use crate::model::{ClockTick, Drive, EventUpdate, Model, ModelInfo, StepFailure};
+use crate::model::{Drive, EventUpdate, Model, ModelInfo, SampleSchedule, StepFailure};
 use crate::variables::ValueReference;
 
 pub static ALL: [&ModelInfo; 3] = [&helicopter::INFO, &controller::INFO, &daq::INFO];
@@ -58,7 +58,7 @@ forward! {
     fn check_hidden(&self, hidden: &[f64]) -> Result<(), String>;
     fn nominals(&self, out: &mut [f64]);
     fn partial(&self, unknown: ValueReference, known: ValueReference) -> Option<f64>;
-    fn next_sample(&self) -> Option<f64>;
+    fn schedule(&self) -> Option<&SampleSchedule>;
     mut:
     fn configure(&mut self, drive: Drive);
     fn values_mut(&mut self) -> &mut [f64];
@@ -69,5 +69,5 @@ forward! {
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
     fn restore_hidden(&mut self, hidden: &[f64]);
     fn event_indicators(&mut self, t: f64, out: &mut [f64]);
-    fn event_update(&mut self, t: f64, clock: ClockTick) -> Result<EventUpdate, StepFailure>;
+    fn event_update(&mut self, t: f64) -> Result<EventUpdate, StepFailure>;
 }
