@@ -12,6 +12,15 @@
 //! same bytes, the state machine's state and the clock's activation come back); the library's
 //! own count of caught panics (`aero_fmu_caught_panics`) must not move.
 //!
+//! The shadow also keeps the instance's time and its bounds (random_support `Times`: the start
+//! and stop time, the second last completed integrator step, the last fmi3EnterEventMode) and,
+//! for the sampled controller and AeroDAQ, the sample clock's schedule (`Samples`: t0, period,
+//! the last sample), both restored with a saved FMU state. From them it predicts fmi3SetTime
+//! (fmi3Error, with the bound named, before the floor or past the stop time) and fmi3SetClock
+//! (an activation only at a tick, never where the clock does not tick), and prints how often it
+//! judged each rule and abstained; the times of fmi3SetTime are drawn relative to those bounds
+//! and ticks, so that the calls land on both sides of them.
+//!
 //! Nine in ten operations are made only where the table allows them (with arguments that may
 //! still be hostile), and one operation leads on from the shadow's state, so that sequences get
 //! past the refusals that end in Terminated and reach every state of the three machines.
@@ -27,7 +36,7 @@ use aero_fmu::models::{by_identifier, controller};
 use common::fmi3::{Fmi3, LogMessage, record_log_message};
 use common::fmi3_states::*;
 use common::*;
-use random_support::{count_messages, real, told};
+use random_support::{TimeArg, Times, count_messages, real, stop_time, tallies, tally, time_arg, told, verdict};
 use proptest::prelude::*;
 use std::collections::{BTreeMap, BTreeSet};
 use std::ffi::{CString, c_char, c_int, c_void};
@@ -75,13 +84,19 @@ enum Op {
     /// A type without variables: fmi3GetInt32 or fmi3SetFloat32 with 0 or 1 references.
     Untyped(usize, bool, Option<u32>),
     DoStep { s: usize, t: f64, h: f64, null: bool },
-    SetTime(usize, f64),
+    SetTime(usize, TimeArg),
+    /// fmi3SetFloat64 of the sample clock's period (a fixed parameter; 0 stops the
+    /// controller's clock), before initialization ends.
+    SetPeriod(usize, f64),
     /// The states, and their number (None: the model's).
     SetStates(usize, Vec<f64>, Option<usize>),
     /// The ME getters (derivatives, indicators, states, nominals) with this length (None: the
     /// model's).
     MeArrays(usize, Option<usize>),
     CompletedIntegratorStep(usize, bool),
+    /// An integrator's step in Continuous-Time Mode: fmi3SetTime (mostly a little ahead), then
+    /// fmi3CompletedIntegratorStep if the time was taken.
+    IntegratorStep(usize, TimeArg),
     Numbers(usize),
     GetState(usize),
     SetState(usize, usize),
@@ -181,8 +196,8 @@ fn op() -> impl Strategy<Value = Op> {
         3 => (prop_oneof![8 => 0..3u8, 1 => 3..5u8], kind, prop_oneof![18 => Just(0u8), 1 => 1..3u8], prop::bool::weighted(0.8), any::<bool>())
             .prop_map(|(model, kind, name, logger, logging_on)| Op::Instantiate { model, kind, name, logger, logging_on }),
         1 => slot.clone().prop_map(Op::Free),
-        4 => (slot.clone(), prop::option::weighted(0.1, real()), prop_oneof![12 => Just(0.0), 1 => real()], prop::option::weighted(0.1, real()))
-            .prop_map(|(s, tolerance, start, stop)| Op::EnterInit { s, tolerance, start, stop }),
+        4 => (slot.clone(), prop::option::weighted(0.1, real()), prop_oneof![12 => Just(0.0), 1 => real()], stop_time())
+            .prop_map(|(s, tolerance, start, stop)| Op::EnterInit { s, tolerance, start, stop: stop.of(start) }),
         4 => slot.clone().prop_map(Op::ExitInit),
         3 => slot.clone().prop_map(Op::EnterEventMode),
         3 => slot.clone().prop_map(Op::EnterContinuousTimeMode),
@@ -199,11 +214,13 @@ fn op() -> impl Strategy<Value = Op> {
         1 => (slot.clone(), any::<bool>(), prop::option::weighted(0.3, vr())).prop_map(|(s, g, v)| Op::Untyped(s, g, v)),
         10 => (slot.clone(), time(), prop_oneof![8 => 1e-4..0.02f64, 1 => 0.02..0.2f64, 1 => real()], prop::bool::weighted(0.02))
             .prop_map(|(s, t, h, null)| Op::DoStep { s, t, h, null }),
-        2 => (slot.clone(), prop_oneof![4 => 0.0..1.0f64, 1 => real()]).prop_map(|(s, t)| Op::SetTime(s, t)),
+        6 => (slot.clone(), time_arg()).prop_map(|(s, t)| Op::SetTime(s, t)),
+        3 => (slot.clone(), prop_oneof![3 => Just(0.0), 2 => Just(2.5e-3), 1 => Just(1e-3), 1 => Just(0.01), 1 => value()]).prop_map(|(s, x)| Op::SetPeriod(s, x)),
         2 => (slot.clone(), prop::collection::vec(prop_oneof![30 => -1.0..1.0f64, 1 => real()], 12), prop::option::weighted(0.1, 0..13usize))
             .prop_map(|(s, x, n)| Op::SetStates(s, x, n)),
         3 => (slot.clone(), prop::option::weighted(0.1, 0..13usize)).prop_map(|(s, n)| Op::MeArrays(s, n)),
         2 => (slot.clone(), prop::bool::weighted(0.05)).prop_map(|(s, null)| Op::CompletedIntegratorStep(s, null)),
+        4 => (slot.clone(), prop_oneof![3 => Just(TimeArg::Ahead(2.5e-4)), 1 => time_arg()]).prop_map(|(s, t)| Op::IntegratorStep(s, t)),
         1 => slot.clone().prop_map(Op::Numbers),
         2 => slot.clone().prop_map(Op::GetState),
         2 => (slot.clone(), slot.clone()).prop_map(|(a, b)| Op::SetState(a, b)),
@@ -216,6 +233,8 @@ fn op() -> impl Strategy<Value = Op> {
         1 => (slot.clone(), refs(Class::Unknowns, 2), n_delta()).prop_map(|(s, v, d)| Op::Dependencies(s, v, d)),
         4 => (slot.clone(), 0..5u8, prop_oneof![16 => Just(vec![controller::SAMPLE_CLOCK]), 1 => Just(vec![]), 1 => vrs(3)], any::<bool>(), prop_oneof![4 => Just(1e-3), 1 => Just(0.0), 1 => real()])
             .prop_map(|(s, f, v, on, x)| Op::Clock(s, f, v, on, x)),
+        // fmi3SetClock of the clock, mostly an activation.
+        3 => (slot.clone(), prop::bool::weighted(0.75)).prop_map(|(s, on)| Op::Clock(s, 1, vec![controller::SAMPLE_CLOCK], on, 0.0)),
         1 => (slot.clone(), 0..3u8).prop_map(|(s, k)| Op::NotProvided(s, k)),
         1 => (slot.clone(), any::<bool>(), 0..8u8).prop_map(|(s, on, c)| Op::DebugLogging(s, on, c)),
         1 => (0..8u8).prop_map(Op::NullInstance),
@@ -239,6 +258,56 @@ struct Shadow {
     /// Clock active during fmi3UpdateDiscreteStates must be deactivated by the FMU itself");
     /// None where the driver does not judge (after a change of mode).
     clock: Option<bool>,
+    /// The time and how far fmi3SetTime may go (Model Exchange; the time in Co-Simulation too).
+    times: Times,
+    /// A model with a sample clock, after initialization: its schedule, which says where
+    /// fmi3SetClock may activate it; None where the driver does not judge (before
+    /// initialization, after an event update that did not work).
+    samples: Option<Samples>,
+}
+
+/// The sample clock's ticks as the instance has them (src/model.rs `SampleSchedule`, written
+/// again from its documentation): sample k is due at t0 + k·period; `index` is the last taken;
+/// the clock may be activated at the tick due (or late) and at the tick just taken, within a
+/// billionth of the period.
+#[derive(Clone, Copy, Debug)]
+struct Samples {
+    t0: f64,
+    period: f64,
+    index: f64,
+}
+
+impl Samples {
+    fn next(&self) -> f64 {
+        self.t0 + (self.index + 1.0) * self.period
+    }
+
+    fn last(&self) -> f64 {
+        self.t0 + self.index * self.period
+    }
+
+    fn due(&self, t: f64) -> bool {
+        t >= self.next() - 1e-9 * self.period
+    }
+
+    fn on_tick(&self, t: f64) -> bool {
+        self.due(t) || (t - self.last()).abs() <= 1e-9 * self.period
+    }
+
+    /// An event update at t took the sample due: the index of the tick at or just before t.
+    fn taken(&mut self, t: f64) {
+        self.index = ((t - self.t0) / self.period + 1e-6).floor();
+    }
+}
+
+impl Shadow {
+    /// The clock's schedule where it ticks: Model Exchange and Co-Simulation with event mode,
+    /// with a positive period (the controller's 0 is its continuous mode; AeroDAQ refuses 0).
+    /// Some(None): it does not tick; None: not known.
+    fn ticks(&self) -> Option<Option<Samples>> {
+        let samples = self.samples?;
+        Some(((self.me || self.event_mode_used) && samples.period > 0.0).then_some(samples))
+    }
 }
 
 /// A saved FMU state as the driver knows it: whose it is, what it was saved in, its bytes.
@@ -333,9 +402,10 @@ impl Op {
             Op::Untyped(s, false, _) => (*s, "fmi3SetFloat32"),
             Op::DoStep { s, .. } => (*s, "fmi3DoStep"),
             Op::SetTime(s, _) => (*s, "fmi3SetTime"),
+            Op::SetPeriod(s, _) => (*s, "fmi3SetFloat64"),
             Op::SetStates(s, ..) => (*s, "fmi3SetContinuousStates"),
             Op::MeArrays(s, _) => (*s, "fmi3GetContinuousStateDerivatives"),
-            Op::CompletedIntegratorStep(s, _) => (*s, "fmi3CompletedIntegratorStep"),
+            Op::CompletedIntegratorStep(s, _) | Op::IntegratorStep(s, _) => (*s, "fmi3CompletedIntegratorStep"),
             Op::Numbers(s) => (*s, "fmi3GetNumberOfContinuousStates"),
             Op::Derivative { s, .. } => (*s, "fmi3GetDirectionalDerivative"),
             Op::SetState(s, _) => (*s, "fmi3SetFMUState"),
@@ -404,7 +474,7 @@ impl Session<'_> {
             assert_eq!(status, ERROR, "{function} on a NULL instance");
             return status;
         };
-        let random_support::Told { messages: new, refused_for_state, said } = told(function, sh.env, before, sh.errors_logged);
+        let random_support::Told { messages: new, refused_for_state, said, .. } = told(function, sh.env, before, sh.errors_logged);
         assert!(status != ERROR || said, "{function} returned fmi3Error without a message ({sh:?})");
         match expected(&sh, function) {
             Expect::Works => assert!(!refused_for_state, "{function} in {:?} refused: {new:?}", sh.state),
@@ -489,7 +559,7 @@ impl Session<'_> {
             Some(i) => {
                 self.slots[i] = c;
                 let (me, event_mode_used) = (matches!(kind, Kind::Me), matches!(kind, Kind::CsEventMode));
-                self.shadows[i] = Some(Shadow { model, me, event_mode_used, state: Instantiated, env, errors_logged: true, clock: Some(false) });
+                self.shadows[i] = Some(Shadow { model, me, event_mode_used, state: Instantiated, env, errors_logged: true, clock: Some(false), times: Times::start(0.0, None), samples: None });
             }
             None => unsafe { (self.f.free)(c) },
         }
@@ -500,6 +570,22 @@ impl Session<'_> {
     fn refused(&self, op: &Op) -> bool {
         let no_state = matches!(op, Op::SetState(_, k) if self.states[k % SLOTS].is_null());
         no_state || op.first_call().is_some_and(|(s, f)| self.shadows[s % SLOTS].is_some_and(|sh| expected(&sh, f) != Expect::Works))
+    }
+
+    /// The calls whose status the shadow predicts go to an instance that can take them, if
+    /// one can (counting on from the slot drawn): fmi3SetTime to a Model Exchange instance in
+    /// Event or Continuous-Time Mode (an integrator's step to one in Continuous-Time Mode),
+    /// fmi3SetClock to a clocked model's in Event Mode (its period to one not yet initialized). None:
+    /// `op` as drawn.
+    fn aim(&self, op: &Op) -> Option<Op> {
+        let find = |s: usize, fits: &dyn Fn(&Shadow) -> bool| (0..SLOTS).map(|i| (s + i) % SLOTS).find(|&i| self.shadows[i].is_some_and(|sh| fits(&sh))).unwrap_or(s);
+        match op {
+            Op::SetTime(s, t) => Some(Op::SetTime(find(*s, &|sh| sh.me && matches!(sh.state, EventMode | ContinuousTimeMode)), *t)),
+            Op::IntegratorStep(s, t) => Some(Op::IntegratorStep(find(*s, &|sh| sh.state == ContinuousTimeMode), *t)),
+            Op::Clock(s, 1, v, on, x) => Some(Op::Clock(find(*s, &|sh| subjects()[sh.model as usize].clock.is_some() && sh.state == EventMode), 1, v.clone(), *on, *x)),
+            Op::SetPeriod(s, x) => Some(Op::SetPeriod(find(*s, &|sh| subjects()[sh.model as usize].clock.is_some() && matches!(sh.state, Instantiated | InitializationMode)), *x)),
+            _ => None,
+        }
     }
 
     fn model(&self, s: usize) -> Option<u8> {
@@ -530,6 +616,10 @@ impl Session<'_> {
                         (f.enter_init)(c, tolerance.is_some(), tolerance.unwrap_or(f64::NAN), *start, stop.is_some(), stop.unwrap_or(f64::NAN))
                     });
                     self.moves_on_ok(*s, r, InitializationMode);
+                    if r == OK {
+                        let sh = self.shadow(*s).unwrap();
+                        (sh.times, sh.samples) = (Times::start(*start, *stop), None);
+                    }
                 }
                 Op::ExitInit(s) => {
                     let r = self.call(*s, "fmi3ExitInitializationMode", |c| (f.exit_init)(c));
@@ -538,14 +628,18 @@ impl Session<'_> {
                     let to = if self.shadows[s % SLOTS].is_some_and(|sh| sh.me || sh.event_mode_used) { EventMode } else { StepMode };
                     self.moves_on_ok(*s, r, to);
                     if r == OK {
-                        self.shadow(*s).unwrap().clock = None;
+                        let samples = self.schedule_at_start(*s);
+                        let sh = self.shadow(*s).unwrap();
+                        (sh.clock, sh.samples) = (None, samples);
                     }
                 }
                 Op::EnterEventMode(s) => {
                     let r = self.call(*s, "fmi3EnterEventMode", |c| (f.enter_event_mode)(c));
                     self.moves_on_ok(*s, r, EventMode);
                     if r == OK {
-                        self.shadow(*s).unwrap().clock = None;
+                        let sh = self.shadow(*s).unwrap();
+                        sh.clock = None;
+                        sh.times.event();
                     }
                 }
                 Op::EnterContinuousTimeMode(s) => {
@@ -573,6 +667,20 @@ impl Session<'_> {
                         assert!(!b[4] || next.is_finite(), "nextEventTime {next}");
                         self.shadow(*s).unwrap().clock = Some(false);
                     }
+                    if let Some(sh) = self.shadow(*s) {
+                        // The sample due is taken by an update that works; after one that does
+                        // not, the driver does not judge the clock.
+                        match sh.ticks() {
+                            Some(Some(mut samples)) if r == OK => {
+                                if samples.due(sh.times.time) {
+                                    samples.taken(sh.times.time);
+                                }
+                                sh.samples = Some(samples);
+                            }
+                            Some(None) if r == OK => {}
+                            _ => sh.samples = None,
+                        }
+                    }
                 }
                 Op::Terminate(s) => {
                     let r = self.call(*s, "fmi3Terminate", |c| (f.terminate)(c));
@@ -583,7 +691,7 @@ impl Session<'_> {
                     if r == OK
                         && let Some(sh) = self.shadow(*s)
                     {
-                        (sh.state, sh.errors_logged, sh.clock) = (Instantiated, true, Some(false));
+                        (sh.state, sh.errors_logged, sh.clock, sh.times, sh.samples) = (Instantiated, true, Some(false), Times::start(0.0, None), None);
                     }
                 }
                 Op::SetFloat64 { s, vrs, xs, n_values, null } => {
@@ -640,10 +748,14 @@ impl Session<'_> {
                         let expected = if r == OK { t + *h } else { before };
                         assert_eq!(last.to_bits(), expected.to_bits(), "lastSuccessfulTime after status {r}");
                         self.moves(*s, StepMode);
+                        self.shadow(*s).unwrap().times.time = expected;
                     }
                 }
-                Op::SetTime(s, t) => {
-                    self.call(*s, "fmi3SetTime", |c| (f.set_time)(c, *t));
+                Op::SetTime(s, arg) => self.set_time(*s, *arg),
+                Op::SetPeriod(s, x) => {
+                    let Some(sh) = self.shadows[s % SLOTS].filter(|sh| matches!(sh.state, Instantiated | InitializationMode)) else { return };
+                    let Some(clock) = by_identifier(IDS[sh.model as usize]).unwrap().clock.as_ref() else { return };
+                    self.call(*s, "fmi3SetFloat64", |c| (f.set_float64)(c, &clock.period, 1, x, 1));
                 }
                 Op::SetStates(s, x, n) => {
                     let n = self.nx(*s, *n);
@@ -664,6 +776,15 @@ impl Session<'_> {
                     let p = if *null { std::ptr::null_mut() } else { &mut enter as *mut bool };
                     let r = self.call(*s, "fmi3CompletedIntegratorStep", |c| (f.completed_integrator_step)(c, true, p, &mut terminate));
                     assert!(r != OK || (!enter && !terminate), "no step events: {enter} {terminate}");
+                    if r == OK {
+                        self.shadow(*s).unwrap().times.completed_step();
+                    }
+                }
+                Op::IntegratorStep(s, t) => {
+                    self.set_time(*s, *t);
+                    if self.shadows[s % SLOTS].is_some_and(|sh| sh.state == ContinuousTimeMode) {
+                        self.apply(&Op::CompletedIntegratorStep(*s, false));
+                    }
                 }
                 Op::Numbers(s) => {
                     let sh = self.shadows[s % SLOTS];
@@ -751,12 +872,14 @@ impl Session<'_> {
                     let Some(sh) = self.shadows[s % SLOTS] else { return };
                     let s = *s;
                     let next = match (sh.state, *k) {
-                        (Instantiated, _) => Op::EnterInit { s, tolerance: None, start: 0.0, stop: None },
+                        // Model Exchange: half of the runs with a stop time, which fmi3SetTime
+                        // must not pass.
+                        (Instantiated, _) => Op::EnterInit { s, tolerance: None, start: 0.0, stop: (sh.me && *k).then_some(1.0) },
                         (InitializationMode, _) => Op::ExitInit(s),
                         (EventMode, true) => Op::Update(s, false),
                         (EventMode, false) if sh.me => Op::EnterContinuousTimeMode(s),
                         (EventMode, false) => Op::EnterStepMode(s),
-                        (ContinuousTimeMode, true) => Op::CompletedIntegratorStep(s, false),
+                        (ContinuousTimeMode, true) => Op::IntegratorStep(s, TimeArg::Ahead(2.5e-4)),
                         (ContinuousTimeMode, false) => Op::EnterEventMode(s),
                         (StepMode, true) | (StepMode, false) if !sh.event_mode_used => Op::DoStep { s, t: f64::NAN, h: 1e-3, null: false },
                         (StepMode, true) => Op::DoStep { s, t: f64::NAN, h: 5e-4, null: false },
@@ -810,8 +933,17 @@ impl Session<'_> {
                 }
                 1 => {
                     let values = vec![on; n];
+                    let before = sh.and_then(|sh| sh.env).map(count_messages);
                     let r = self.call(s, "fmi3SetClock", |c| (f.set_clock)(c, vrs.as_ptr(), n, values.as_ptr()));
                     assert!(r == ERROR || is_clock(sh), "fmi3SetClock of {vrs:?} on {sh:?}");
+                    if let Some(sh) = sh
+                        && n > 0
+                        && is_clock(Some(sh))
+                        && expected(&sh, "fmi3SetClock") == Expect::Works
+                    {
+                        let told = told("fmi3SetClock", sh.env, before, sh.errors_logged);
+                        judge_set_clock(&sh, on, r, &told);
+                    }
                     if r == OK && n > 0 {
                         self.shadow(s).unwrap().clock = Some(on);
                     }
@@ -881,7 +1013,7 @@ impl Session<'_> {
     /// and the instance saves again the very bytes that were saved.
     fn restored(&mut self, s: usize, saved: &Saved) {
         let sh = self.shadow(s).unwrap();
-        (sh.state, sh.clock) = (saved.shadow.state, saved.shadow.clock);
+        (sh.state, sh.clock, sh.times, sh.samples) = (saved.shadow.state, saved.shadow.clock, saved.shadow.times, saved.shadow.samples);
         let mut again = std::ptr::null_mut();
         let r = self.call(s, "fmi3GetFMUState", |c| unsafe { (self.f.get_state)(c, &mut again) });
         assert_eq!(r, OK);
@@ -916,6 +1048,36 @@ impl Session<'_> {
             seen.push(active as u64);
         }
         (r == OK && q == OK).then_some(seen)
+    }
+
+    /// fmi3SetTime at a time relative to what the shadow knows of the instance. Where the
+    /// state allows the call, the shadow predicts whether the time is within its bounds; a
+    /// refusal (fmi3Error) leaves the instance in Terminated, as `call` has it.
+    fn set_time(&mut self, s: usize, arg: TimeArg) {
+        let sh = self.shadows[s % SLOTS];
+        let times = sh.map_or(Times::start(0.0, None), |sh| sh.times);
+        let ticks = sh.and_then(|sh| sh.ticks()).flatten().map(|k| (k.t0, k.period, k.index));
+        let t = times.resolve(arg, ticks);
+        let before = sh.and_then(|sh| sh.env).map(count_messages);
+        let r = self.call(s, "fmi3SetTime", |c| unsafe { (self.f.set_time)(c, t) });
+        if let Some(sh) = sh
+            && expected(&sh, "fmi3SetTime") == Expect::Works
+        {
+            let told = told("fmi3SetTime", sh.env, before, sh.errors_logged);
+            self.shadow(s).unwrap().times.judge_set_time(3, t, r, &told);
+        }
+    }
+
+    /// After fmi3ExitInitializationMode: a model with a sample clock starts its schedule at
+    /// the start time, with the period its parameter has now (fixed from here on; set before by
+    /// fmi3SetFloat64 or fmi3SetIntervalDecimal, or the default).
+    fn schedule_at_start(&self, s: usize) -> Option<Samples> {
+        let sh = self.shadows[s % SLOTS]?;
+        let clock = by_identifier(IDS[sh.model as usize]).unwrap().clock.as_ref()?;
+        let mut period = f64::NAN;
+        let r = unsafe { (self.f.get_float64)(self.c(s), &clock.period, 1, &mut period, 1) };
+        assert_eq!(r, OK, "reading the sample period");
+        Some(Samples { t0: sh.times.time, period, index: 0.0 })
     }
 
     fn state_round_trip(&mut self, s: usize, k: u8, x: f64) {
@@ -1003,6 +1165,28 @@ impl Session<'_> {
     }
 }
 
+/// fmi3SetClock of the instance's clock in Event Mode: a deactivation always works, an
+/// activation only at a tick (`Samples::on_tick`) and never where the clock does not tick;
+/// where the shadow does not know the schedule it abstains.
+fn judge_set_clock(sh: &Shadow, on: bool, status: c_int, told: &random_support::Told) {
+    let t = sh.times.time;
+    let (rule, reason) = match sh.ticks() {
+        _ if !on => ("SetClock(false) in Event Mode: OK", None),
+        None => return tally("SetClock(true): abstained, the schedule not known"),
+        Some(None) => ("SetClock(true) where the clock does not tick: Error", Some("does not tick in this run".to_string())),
+        Some(Some(k)) if k.on_tick(t) => ("SetClock(true) at a tick: OK", None),
+        Some(Some(k)) => ("SetClock(true) between ticks: Error", Some(format!("activated at t = {t}, between its ticks at {} and {}", k.last(), k.next()))),
+    };
+    verdict(rule, "fmi3SetClock", status, if reason.is_some() { ERROR } else { OK }, reason.as_deref(), told, sh);
+}
+
+/// The rules of fmi3SetClock the shadow judges (`judge_set_clock`), each of which the default
+/// number of sequences reaches.
+const CLOCK_RULES: [&str; 4] = [
+    "SetClock(false) in Event Mode: OK", "SetClock(true) where the clock does not tick: Error", "SetClock(true) at a tick: OK",
+    "SetClock(true) between ticks: Error",
+];
+
 #[test]
 fn random_fmi3_call_sequences_never_crash_and_follow_the_state_machine() {
     let fmi3 = Fmi3::load();
@@ -1017,6 +1201,8 @@ fn random_fmi3_call_sequences_never_crash_and_follow_the_state_machine() {
         let panics_before = (more.caught_panics)();
         let mut s = Session::new(&fmi3, &more);
         for (op, polite) in &ops {
+            let aimed = s.aim(op);
+            let op = aimed.as_ref().unwrap_or(op);
             if !(*polite && s.refused(op)) {
                 s.apply(op);
             }
@@ -1028,10 +1214,16 @@ fn random_fmi3_call_sequences_never_crash_and_follow_the_state_machine() {
     let outcomes = OUTCOMES.lock().unwrap();
     eprintln!("{} calls in {cases} sequences of {OPS_PER_CASE} operations, {:.1} s", calls.get(), started.elapsed().as_secs_f64());
     eprintln!("outcomes (function, status) -> count: {outcomes:?}");
+    let judged = tallies();
+    let activations: usize = judged.iter().filter(|(r, _)| r.starts_with("SetClock(true)") && !r.contains("abstained")).map(|(_, n)| n).sum();
+    eprintln!("the shadow judged (rule -> calls): {judged:?}");
+    eprintln!("fmi3SetClock(true) in Event Mode: {activations} judged, {} abstained", judged.get("SetClock(true): abstained, the schedule not known").unwrap_or(&0));
     if cases < 100 {
         eprintln!("coverage of the state machine not judged for {cases} sequences (judged from 100 on)");
         return;
     }
+    random_support::assert_judged(&random_support::SET_TIME_RULES, cases);
+    random_support::assert_judged(&CLOCK_RULES, cases);
     assert!(calls.get() >= 100_000, "{} calls", calls.get());
     // Every state of the three machines (CS 4, CS with event mode 5, ME 5) was called in.
     let visited = VISITED.lock().unwrap();

@@ -9,6 +9,11 @@
 //! model and interface. Panics are counted by the library itself (`aero_fmu_caught_panics`),
 //! so that they are seen in instances without a logger too.
 //!
+//! In Model Exchange the shadow keeps the instance's time and its bounds (random_support
+//! `Times`, restored with a saved state) and predicts fmi2SetTime: fmi2Error, with the bound
+//! named, before the start time, the second last fmi2CompletedIntegratorStep or the last
+//! fmi2EnterEventMode, or past a defined stop time; the times are drawn relative to the bounds.
+//!
 //! AERO_FMU_RANDOM_CASES sets the number of sequences (default 200 of 600 calls: 120 000 calls).
 
 mod common;
@@ -16,7 +21,7 @@ mod common;
 mod random_support;
 use common::states::*;
 use common::*;
-use random_support::{count_messages, real, told};
+use random_support::{TimeArg, Times, count_messages, real, stop_time, tallies, time_arg, told};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
 use std::ffi::{c_char, c_int, c_void};
@@ -50,7 +55,12 @@ enum Op {
     Status(usize, c_int),
     DebugLogging(usize, bool, u8),
     NullComponent(u8),
-    ModelExchange(usize, u8),
+    /// fmi2EnterEventMode or fmi2EnterContinuousTimeMode, then the Model Exchange functions
+    /// once each, fmi2SetTime at the time given.
+    ModelExchange(usize, u8, TimeArg),
+    SetTime(usize, TimeArg),
+    /// An integrator's step: fmi2SetTime (mostly a little ahead), fmi2CompletedIntegratorStep.
+    IntegratorStep(usize, TimeArg),
 }
 
 /// Mostly the low value references both models use for inputs and states, so that sequences
@@ -65,7 +75,10 @@ fn op() -> impl Strategy<Value = Op> {
         2 => (0..4u8, prop_oneof![4 => Just(CS), 3 => Just(ME), 1 => -3..10], 0..5u8, prop::bool::weighted(0.05))
             .prop_map(|(model, fmu_type, logger, null_name)| Op::Instantiate { model, fmu_type, logger, null_name }),
         1 => slot.clone().prop_map(Op::Free),
-        2 => (slot.clone(), real(), any::<bool>(), real()).prop_map(|(s, a, d, b)| Op::Setup(s, a, d, b)),
+        2 => (slot.clone(), prop_oneof![2 => real(), 1 => Just(0.0)], stop_time(), real()).prop_map(|(s, start, stop, junk)| match stop.of(start) {
+            Some(stop) => Op::Setup(s, start, true, stop),
+            None => Op::Setup(s, start, false, junk),
+        }),
         3 => slot.clone().prop_map(Op::EnterInit),
         3 => slot.clone().prop_map(Op::ExitInit),
         1 => slot.clone().prop_map(Op::Terminate),
@@ -85,7 +98,9 @@ fn op() -> impl Strategy<Value = Op> {
         1 => (slot.clone(), -2..6 as c_int).prop_map(|(s, k)| Op::Status(s, k)),
         1 => (slot.clone(), any::<bool>(), 0..8u8).prop_map(|(s, on, c)| Op::DebugLogging(s, on, c)),
         1 => (0..6u8).prop_map(Op::NullComponent),
-        1 => (slot, 0..10u8).prop_map(|(s, f)| Op::ModelExchange(s, f)),
+        1 => (slot.clone(), 0..10u8, time_arg()).prop_map(|(s, f, t)| Op::ModelExchange(s, f, t)),
+        3 => (slot.clone(), time_arg()).prop_map(|(s, t)| Op::SetTime(s, t)),
+        3 => (slot, prop_oneof![3 => Just(TimeArg::Ahead(2.5e-4)), 1 => time_arg()]).prop_map(|(s, t)| Op::IntegratorStep(s, t)),
     ]
 }
 
@@ -99,6 +114,8 @@ struct Shadow {
     env: Option<usize>,
     /// Error messages reach the logger (fmi2SetDebugLogging can switch logStatusError off).
     errors_logged: bool,
+    /// The time and how far fmi2SetTime may go (Model Exchange).
+    times: Times,
 }
 
 /// A saved FMU state as the driver knows it: whose model and interface, in which state.
@@ -108,6 +125,7 @@ struct SavedState {
     model: u8,
     interface: c_int,
     state: S,
+    times: Times,
 }
 
 /// The importer's side of one random session: live instances and the states they saved.
@@ -149,7 +167,7 @@ impl Session<'_> {
             return status;
         };
         // tests/state_machine.rs checks the state messages themselves.
-        let random_support::Told { messages: new, refused_for_state, said } = told(function, sh.env, before, sh.errors_logged);
+        let random_support::Told { messages: new, refused_for_state, said, .. } = told(function, sh.env, before, sh.errors_logged);
         match expect(sh.interface, function, sh.state) {
             Expect::Works => assert!(!refused_for_state, "{function} in {:?} refused: {new:?}", sh.state),
             Expect::WrongState => {
@@ -205,7 +223,7 @@ impl Session<'_> {
                     if !c.is_null() {
                         if let Some(i) = self.slots.iter().position(|s| s.is_null()) {
                             self.slots[i] = c;
-                            self.shadows[i] = Some(Shadow { model: *model, interface: *fmu_type, state: Instantiated, env, errors_logged: true });
+                            self.shadows[i] = Some(Shadow { model: *model, interface: *fmu_type, state: Instantiated, env, errors_logged: true, times: Times::start(0.0, None) });
                         } else {
                             (f.free)(c);
                         }
@@ -220,7 +238,10 @@ impl Session<'_> {
                     self.shadows[s % 6] = None;
                 }
                 Op::Setup(s, start, defined, stop) => {
-                    self.call(*s, "fmi2SetupExperiment", |c| (f.setup)(c, 1, 1e-6, *start, *defined as c_int, *stop));
+                    let r = self.call(*s, "fmi2SetupExperiment", |c| (f.setup)(c, 1, 1e-6, *start, *defined as c_int, *stop));
+                    if r == OK {
+                        self.shadows[s % 6].as_mut().unwrap().times = Times::start(*start, defined.then_some(*stop));
+                    }
                 }
                 Op::EnterInit(s) => {
                     let r = self.call(*s, "fmi2EnterInitializationMode", |c| (f.enter_init)(c));
@@ -241,7 +262,7 @@ impl Session<'_> {
                     if r == OK
                         && let Some(sh) = self.shadows[s % 6].as_mut()
                     {
-                        sh.errors_logged = true;
+                        (sh.errors_logged, sh.times) = (true, Times::start(0.0, None));
                     }
                 }
                 Op::SetReal(s, vrs, xs, null) => {
@@ -288,7 +309,7 @@ impl Session<'_> {
                     if r == OK {
                         let sh = self.shadows[i].expect("fmi2GetFMUstate worked on a NULL component");
                         assert!(!st.is_null());
-                        self.saved[i] = Some(SavedState { owner: c, model: sh.model, interface: sh.interface, state: sh.state });
+                        self.saved[i] = Some(SavedState { owner: c, model: sh.model, interface: sh.interface, state: sh.state, times: sh.times });
                     }
                 }
                 Op::SetState(s, k) => {
@@ -299,6 +320,9 @@ impl Session<'_> {
                         let fits = saved.model == sh.model && saved.interface == sh.interface;
                         assert_eq!(r == OK, fits, "fmi2SetFMUstate of a state of model {} / type {} on model {} / type {}: {:?}", saved.model, saved.interface, sh.model, sh.interface, sh.env.map(messages).and_then(|m| m.last().cloned()));
                         self.moves(*s, r, OK, saved.state);
+                        if r == OK {
+                            self.shadows[s % 6].as_mut().unwrap().times = saved.times;
+                        }
                     } else {
                         assert_eq!(r, ERROR, "fmi2SetFMUstate with a NULL component or state");
                     }
@@ -366,31 +390,72 @@ impl Session<'_> {
                     record("NULL component", status);
                     assert_eq!(status, ERROR, "a NULL component");
                 }
-                Op::ModelExchange(s, k) => {
+                Op::SetTime(s, t) => self.set_time(*s, *t),
+                Op::IntegratorStep(s, t) => {
+                    self.set_time(*s, *t);
+                    self.completed_integrator_step(*s);
+                }
+                Op::ModelExchange(s, k, time) => {
                     let mut buf = [0.5f64; 12];
                     let n = [0, 2, 4, 11, 12][(*k as usize) % 5];
                     let name = ["fmi2EnterEventMode", "fmi2EnterContinuousTimeMode"][(*k % 2) as usize];
                     let g: unsafe extern "C" fn(Component) -> c_int = lib.get(name);
                     let r = self.call(*s, name, |c| g(c));
                     self.moves(*s, r, OK, if *k % 2 == 0 { EventMode } else { ContinuousTimeMode });
+                    if r == OK && *k % 2 == 0 {
+                        self.shadows[s % 6].as_mut().unwrap().times.event();
+                    }
                     for name in ["fmi2GetDerivatives", "fmi2GetEventIndicators", "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates", "fmi2SetContinuousStates"] {
                         let d: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int = lib.get(name);
                         self.call(*s, name, |c| d(c, buf.as_mut_ptr(), n));
                     }
-                    let t: unsafe extern "C" fn(Component, f64) -> c_int = lib.get("fmi2SetTime");
-                    self.call(*s, "fmi2SetTime", |c| t(c, *k as f64 * 0.01));
+                    self.set_time(*s, *time);
                     let mut info = [0u64; 4];
                     let e: unsafe extern "C" fn(Component, *mut c_void) -> c_int = lib.get("fmi2NewDiscreteStates");
                     self.call(*s, "fmi2NewDiscreteStates", |c| e(c, info.as_mut_ptr() as *mut c_void));
-                    let (mut a, mut b) = (0, 0);
-                    let ci: unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int = lib.get("fmi2CompletedIntegratorStep");
-                    self.call(*s, "fmi2CompletedIntegratorStep", |c| ci(c, 1, &mut a, &mut b));
+                    self.completed_integrator_step(*s);
                     let dd: unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int = lib.get("fmi2GetDirectionalDerivative");
                     let (unk, kn) = ([30u32, 2, 97], [2u32, 0, 5]);
                     let mut out = [0.0; 3];
                     self.call(*s, "fmi2GetDirectionalDerivative", |c| dd(c, unk.as_ptr(), (*k as usize) % 4, kn.as_ptr(), 3, [1.0, 0.5, -1.0].as_ptr(), out.as_mut_ptr()));
                 }
             }
+        }
+    }
+
+    /// fmi2SetTime at a time relative to what the shadow knows of the instance; where the
+    /// state allows the call, the shadow predicts whether the time is within its bounds.
+    fn set_time(&mut self, s: usize, arg: TimeArg) {
+        let sh = self.shadows[s % 6];
+        let t = sh.map_or(Times::start(0.0, None), |sh| sh.times).resolve(arg, None);
+        let before = sh.and_then(|sh| sh.env).map(count_messages);
+        let set: unsafe extern "C" fn(Component, f64) -> c_int = unsafe { self.fmi.lib.get("fmi2SetTime") };
+        let r = self.call(s, "fmi2SetTime", |c| unsafe { set(c, t) });
+        if let Some(sh) = sh
+            && expect(sh.interface, "fmi2SetTime", sh.state) == Expect::Works
+        {
+            let told = told("fmi2SetTime", sh.env, before, sh.errors_logged);
+            self.shadows[s % 6].as_mut().unwrap().times.judge_set_time(2, t, r, &told);
+        }
+    }
+
+    fn completed_integrator_step(&mut self, s: usize) {
+        let (mut a, mut b) = (0, 0);
+        let ci: unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int = unsafe { self.fmi.lib.get("fmi2CompletedIntegratorStep") };
+        if self.call(s, "fmi2CompletedIntegratorStep", |c| unsafe { ci(c, 1, &mut a, &mut b) }) == OK {
+            self.shadows[s % 6].as_mut().unwrap().times.completed_step();
+        }
+    }
+
+    /// fmi2SetTime goes to a Model Exchange instance in Event or Continuous-Time Mode if there
+    /// is one (counting on from the slot drawn), an integrator's step to one in Continuous-Time
+    /// Mode, so that the shadow judges them. None: `op` as drawn.
+    fn aim(&self, op: &Op) -> Option<Op> {
+        let find = |s: usize, states: &[S]| (0..6).map(|i| (s + i) % 6).find(|&i| self.shadows[i].is_some_and(|sh| sh.interface == ME && states.contains(&sh.state))).unwrap_or(s);
+        match op {
+            Op::SetTime(s, t) => Some(Op::SetTime(find(*s, &[EventMode, ContinuousTimeMode]), *t)),
+            Op::IntegratorStep(s, t) => Some(Op::IntegratorStep(find(*s, &[ContinuousTimeMode]), *t)),
+            _ => None,
         }
     }
 
@@ -444,7 +509,8 @@ fn random_call_sequences_never_crash_and_follow_the_state_machine() {
         let panics_before = caught_panics();
         let mut s = Session { fmi: &fmi, slots: [std::ptr::null_mut(); 6], shadows: [None; 6], states: [std::ptr::null_mut(); 6], saved: [None; 6], next_env: 100_000, caught_panics };
         for op in &ops {
-            s.apply(op);
+            let aimed = s.aim(op);
+            s.apply(aimed.as_ref().unwrap_or(op));
         }
         s.end();
         LOG.lock().unwrap().clear();
@@ -455,10 +521,13 @@ fn random_call_sequences_never_crash_and_follow_the_state_machine() {
     // this was tried (and a broken driver or a library that refuses everything fails here).
     let outcomes = OUTCOMES.lock().unwrap();
     eprintln!("outcomes (function, status) -> count: {outcomes:?}");
+    let judged = tallies();
+    eprintln!("the shadow judged (rule -> calls): {judged:?}");
     if cases < 100 {
         eprintln!("coverage of the state machines not judged for {cases} sequences (judged from 100 on)");
         return;
     }
+    random_support::assert_judged(&random_support::SET_TIME_RULES, cases);
     let reached = |f: &'static str, status: c_int| outcomes.get(&(f, status)).copied().unwrap_or(0);
     for (f, status) in [
         ("fmi2ExitInitializationMode", OK), ("fmi2DoStep", OK), ("fmi2DoStep", ERROR), ("fmi2DoStep", DISCARD),
