@@ -177,8 +177,10 @@ fn time() -> VariableElem<'static> {
     })
 }
 
-/// A sample clock is a time-based periodic input Clock (FMI 3.0 §2.2.8.2): the importer
-/// activates it with fmi3SetClock in Event Mode at each tick. Its interval is the parameter
+/// A sample clock is a time-based periodic input Clock (FMI 3.0 §2.2.8.2): an importer that
+/// knows clocks activates it with fmi3SetClock in Event Mode at each tick; the model also
+/// announces each tick as a time event (nextEventTime) and samples there either way
+/// (`model::SampleSchedule`), so an importer without clocks gets the same samples. Its interval is the parameter
 /// `c.period`, which the importer may set before initialization ends and which is fixed after
 /// it, so the clock is `intervalVariability="fixed"` without `intervalDecimal`: "the importer
 /// must use fmi3GetInterval and fmi3GetShift to retrieve the Clock interval and shift in

@@ -201,7 +201,7 @@ pub static INFO: ModelInfo = ModelInfo {
     clock: Some(SampleClock {
         vr: SAMPLE_CLOCK,
         name: "sample",
-        description: "Ticks every sample_period (> 0): the sampled-data algorithm computes q(u) and the estimates' update at each tick; Model Exchange, and Co-Simulation with event mode (without it, every communication point is a sample)",
+        description: "Ticks every sample_period (> 0): the sampled-data algorithm computes q(u) and the estimates' update at each tick; Model Exchange, and Co-Simulation with event mode (without it, every communication point is a sample). The ticks are also announced as time events (nextEventTime): an importer that does not activate the clock gets the same samples; activating it off a tick is an error",
         period: SAMPLE_PERIOD,
         clocked: &U,
     }),

@@ -7,8 +7,9 @@
 //! 2-FMU loop.
 //!
 //! Sampled data, like the controller: the measurement path samples its inputs at t_k (every
-//! communication point in Co-Simulation; the clock's ticks, or FMI 2.0 time events every
-//! `sample_period`, in Model Exchange and in FMI 3.0 Co-Simulation with Event Mode) and holds
+//! communication point in Co-Simulation; every `sample_period`, announced as time events and,
+//! in FMI 3.0, as the ticks of the clock `sample`, in Model Exchange and in FMI 3.0
+//! Co-Simulation with Event Mode) and holds
 //! its outputs between samples. A sample is *committed* (the filter, the delay line and the
 //! noise generator advance) only by doStep or by the event update that takes it; evaluating the
 //! outputs again, in any order of gets and sets, computes the same sample from the same state.
@@ -104,7 +105,7 @@ pub static INFO: ModelInfo = ModelInfo {
     clock: Some(SampleClock {
         vr: SAMPLE_CLOCK,
         name: "sample",
-        description: "Ticks every sample_period: the measurement path samples its inputs at each tick; Model Exchange, and Co-Simulation with event mode (without it, every communication point is a sample)",
+        description: "Ticks every sample_period: the measurement path samples its inputs at each tick; Model Exchange, and Co-Simulation with event mode (without it, every communication point is a sample). The ticks are also announced as time events (nextEventTime): an importer that does not activate the clock gets the same samples; activating it off a tick is an error",
         period: SAMPLE_PERIOD,
         clocked: &MEAS,
     }),
@@ -223,8 +224,8 @@ impl Daq {
         self.v[vr as usize] = value;
     }
 
-    /// Model Exchange and FMI 3.0 Co-Simulation with Event Mode sample at the clock's ticks
-    /// after initialization; plain Co-Simulation at every communication point.
+    /// Model Exchange and FMI 3.0 Co-Simulation with Event Mode sample on the schedule after
+    /// initialization; plain Co-Simulation at every communication point.
     fn sampled(&self) -> bool {
         self.drive != Drive::CoSimulation
     }

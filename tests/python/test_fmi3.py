@@ -20,8 +20,10 @@ def test_plant_model_exchange_fmi3_equals_fmi2(fmu_dir, plant_fmu):
     """fmpy's CVode (rtol 1e-10) on the plant's FMI 3.0 Model Exchange interface follows the
     FMI 2.0 one to 1e-9 rad: the same equations behind fmi3GetContinuousStateDerivatives."""
     table = input_table(SCHEDULE, PLANT_STOP)
+    # set_stop_time=False: fmpy's CVode steps past the stop time (test_model_exchange)
     kwargs = dict(fmi_type="ModelExchange", relative_tolerance=1e-10, stop_time=PLANT_STOP,
-                  output_interval=1e-3, input=table, output=list(cosim.STATES))
+                  output_interval=1e-3, input=table, output=list(cosim.STATES),
+                  set_stop_time=False)
     me2 = fmpy.simulate_fmu(plant_fmu, **kwargs)
     me3 = fmpy.simulate_fmu(fmi3(fmu_dir, cosim.PLANT_FILE), **kwargs)
     assert fmpy.read_model_description(fmi3(fmu_dir, cosim.PLANT_FILE)).fmiVersion == "3.0"

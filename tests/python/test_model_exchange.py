@@ -11,6 +11,8 @@
 """
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 import fmpy
@@ -60,9 +62,10 @@ def input_table(schedule, stop):
 
 def test_plant_model_exchange_matches_cs_and_dop853(plant_fmu):
     table = input_table(SCHEDULE, PLANT_STOP)
+    # set_stop_time=False: fmpy's CVode steps past the stop time (see test_fmpy_cvode_...)
     me = fmpy.simulate_fmu(plant_fmu, fmi_type="ModelExchange", relative_tolerance=1e-10,
                            stop_time=PLANT_STOP, output_interval=1e-3, input=table,
-                           output=list(cosim.STATES) + list(cosim.VOLTAGES))
+                           output=list(cosim.STATES) + list(cosim.VOLTAGES), set_stop_time=False)
     t = me["time"]
     # the inputs fmpy applied are the clean steps: the rows at 5 s and 8 s come twice
     # (before and after the input event), and every other row has the scheduled value
@@ -260,3 +263,25 @@ def test_fixed_parameter_after_initialization_is_refused(ctrl_fmu, mode):
         assert m.model.getReal([vr]) == [6.0]               # unchanged
     finally:
         m.close()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmpy_cvode_past_a_defined_stop_time_is_refused(fmu_dir, version):
+    """fmpy's CVode (0.3.32) calls CVode in CV_NORMAL mode without CVodeSetStopTime, so its
+    last step evaluates the derivatives past the stop time before it interpolates back. With
+    the stop time passed to the FMU (fmpy's default set_stop_time=True), the standard says the
+    FMU "has to return fmiError" when the environment computes past stopTime: fmiSetTime says
+    so, and the run fails loudly. The README gives fmpy users set_stop_time=False."""
+    path = os.path.join(fmu_dir, cosim.PLANT_FILE) if version == 2 else \
+        os.path.join(fmu_dir, "fmi3", cosim.PLANT_FILE)
+    messages = []
+
+    def logger(*args):
+        messages.append(" ".join(str(a) for a in args))
+    kwargs = dict(fmi_type="ModelExchange", stop_time=5.0, output=["pitch"],
+                  start_values={"u1": 2.0, "u2": 1.0}, output_interval=1e-2,
+                  relative_tolerance=1e-8)
+    with pytest.raises(Exception):
+        fmpy.simulate_fmu(path, logger=logger, **kwargs)
+    assert any(f"fmi{version}SetTime" in m and "is past the stop time 5" in m for m in messages), messages
+    fmpy.simulate_fmu(path, set_stop_time=False, **kwargs)

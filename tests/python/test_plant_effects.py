@@ -137,9 +137,11 @@ def test_model_exchange_with_effects_matches_cs_and_dop853(plant_fmu):
     (exact input events), against the CS FMU at 1 ms and DOP853 of the transcription."""
     schedule = [(0.0, (8.0, 4.0)), (3.0, (2.0, -3.0)), (6.0, (10.0, 6.0))]
     stop = 10.0
+    # set_stop_time=False: fmpy's CVode steps past the stop time (test_model_exchange)
     me = fmpy.simulate_fmu(plant_fmu, fmi_type="ModelExchange", relative_tolerance=1e-10,
                            stop_time=stop, output_interval=1e-3, start_values=EFFECTS,
-                           input=input_table(schedule, stop), output=list(STATES))
+                           input=input_table(schedule, stop), output=list(STATES),
+                           set_stop_time=False)
     cs = cosim.run_open_loop(plant_fmu, cosim.VOLTAGES, signal(schedule), stop, 1e-3, STATES,
                              EFFECTS)
     t = me["time"]
