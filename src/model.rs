@@ -23,7 +23,20 @@ pub struct ModelInfo {
     pub directional_derivatives: bool,
     /// The clock of a sampled-data model, if it has one.
     pub clock: Option<SampleClock>,
+    /// The `DefaultExperiment` of both modelDescriptions.
+    pub experiment: DefaultExperiment,
+    /// The publication the equation numbers in the descriptions refer to (an HTML fragment for
+    /// the documentation), if any.
+    pub reference: Option<&'static str>,
     pub new: fn() -> crate::models::AnyModel,
+}
+
+/// The experiment an importer runs by default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
 }
 
 /// A model's periodic sample clock. FMI 3.0 declares it as a time-based Clock whose interval is

@@ -101,7 +101,7 @@ impl Shared {
     /// `fmi` is the prefix of the version's status names ("fmi2", "fmi3") that the log
     /// categories' descriptions name.
     pub(crate) fn new(info: &ModelInfo, extra_units: &[&str], fmi: &str) -> Self {
-        Shared { units: unit_definitions(info, extra_units), log_categories: log_categories(fmi), default_experiment: default_experiment() }
+        Shared { units: unit_definitions(info, extra_units), log_categories: log_categories(fmi), default_experiment: default_experiment(info) }
     }
 }
 
@@ -397,8 +397,9 @@ fn log_categories(fmi: &str) -> LogCategories {
     LogCategories { categories: categories.collect() }
 }
 
-fn default_experiment() -> DefaultExperiment {
-    DefaultExperiment { start: real_text(0.0), stop: real_text(50.0), step: real_text(1e-3) }
+fn default_experiment(info: &ModelInfo) -> DefaultExperiment {
+    let e = &info.experiment;
+    DefaultExperiment { start: real_text(e.start_time), stop: real_text(e.stop_time), step: real_text(e.step_size) }
 }
 
 /// ModelStructure indices are 1-based positions in ModelVariables, which is in vr order.

@@ -12,7 +12,7 @@
 //! branches the model evaluates; `Controller::column` states the choices at the quantizer's
 //! jumps, the projection's bounds and per mode, controller.html documents them.
 
-use crate::model::{Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
+use crate::model::{DefaultExperiment, Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
 use crate::models::helicopter::{regressor_jacobian, regressors, regressors_at};
 use crate::variables::{Causality, Variable};
 use core::f64::consts::PI;
@@ -205,6 +205,9 @@ pub static INFO: ModelInfo = ModelInfo {
         period: SAMPLE_PERIOD,
         clocked: &U,
     }),
+    // The paper's experiment: 50 s, the 1 ms communication step of its simulation.
+    experiment: DefaultExperiment { start_time: 0.0, stop_time: 50.0, step_size: 1e-3 },
+    reference: Some("<em>Adaptive Backstepping Control of a 2-DOF Helicopter System with Uniform Quantized Inputs</em>"),
     new: || crate::models::AnyModel::Controller(Controller::new()),
 };
 

@@ -16,7 +16,7 @@
 //! The voltage path u = sat(u_cmd) is memoryless and follows u_cmd at once in every mode (the
 //! controller's q(u) is already held between its samples; see daq.html).
 
-use crate::model::{Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
+use crate::model::{DefaultExperiment, Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
 use crate::variables::Variable;
 use core::f64::consts::TAU;
 
@@ -109,6 +109,9 @@ pub static INFO: ModelInfo = ModelInfo {
         period: SAMPLE_PERIOD,
         clocked: &MEAS,
     }),
+    // The paper's experiment: 50 s, the 1 ms communication step of its simulation.
+    experiment: DefaultExperiment { start_time: 0.0, stop_time: 50.0, step_size: 1e-3 },
+    reference: Some("<em>Adaptive Backstepping Control of a 2-DOF Helicopter System with Uniform Quantized Inputs</em>"),
     new: || crate::models::AnyModel::Daq(Daq::new()),
 };
 

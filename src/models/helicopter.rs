@@ -10,7 +10,7 @@
 //! (the defaults) a step integrates the four states of eq. (1) alone, with exactly the
 //! arithmetic of the ideal plant; with any effect on, all six.
 
-use crate::model::{Model, ModelInfo, StepFailure};
+use crate::model::{DefaultExperiment, Model, ModelInfo, StepFailure};
 use crate::solver::{self, Tolerance};
 use crate::variables::Variable;
 
@@ -168,6 +168,9 @@ pub static INFO: ModelInfo = ModelInfo {
     event_indicators: 0,
     directional_derivatives: true,
     clock: None,
+    // The paper's experiment: 50 s, the 1 ms communication step of its simulation.
+    experiment: DefaultExperiment { start_time: 0.0, stop_time: 50.0, step_size: 1e-3 },
+    reference: Some("<em>Adaptive Backstepping Control of a 2-DOF Helicopter System with Uniform Quantized Inputs</em>"),
     new: || crate::models::AnyModel::Helicopter(Helicopter::new()),
 };
 
