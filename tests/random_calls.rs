@@ -435,7 +435,13 @@ impl Session<'_> {
             && expect(sh.interface, "fmi2SetTime", sh.state) == Expect::Works
         {
             let told = told("fmi2SetTime", sh.env, before, sh.errors_logged);
-            self.shadows[s % 6].as_mut().unwrap().times.judge_set_time(2, t, r, &told);
+            let shadow = self.shadows[s % 6].as_mut().unwrap();
+            shadow.times.judge_set_time(2, t, r, &told);
+            // A refused time the instance may not compute at ends the simulation (Terminated);
+            // a time that is not a number is only a refused argument.
+            if r == ERROR && t.is_finite() {
+                shadow.state = Terminated;
+            }
         }
     }
 

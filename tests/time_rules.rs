@@ -163,8 +163,12 @@ fn set_time_may_go_back_only_within_the_standards_bounds() {
                 assert_eq!((me.set_time)(c, 1.2), OK, "the time of the last event itself");
                 assert_eq!((me.set_time)(c, 1.19), ERROR, "before the last event");
                 assert!(me.said(env, &format!("before 1.2, the time of the last fmi{version}EnterEventMode")), "{what}");
-                // The error ended the instance (FMI 3.0: Terminated); a restored state carries
-                // its bounds: from the event at 1.2, 1.19 is still refused and 1.3 is fine.
+                // The simulation cannot go on (Terminated in both versions): time is refused,
+                // even a time within the bounds.
+                assert_eq!((me.set_time)(c, 1.5), ERROR, "after the refusal");
+                assert!(messages(env).iter().any(|m| m.2.contains(&format!("fmi{version}SetTime: not allowed in state Terminated"))), "{what}");
+                // A restored state carries its bounds: from the event at 1.2, 1.19 is still
+                // refused and 1.3 is fine.
                 assert_eq!((me.set_state)(c, saved), OK);
                 assert_eq!((me.enter_continuous_time_mode)(c), OK);
                 assert_eq!((me.set_time)(c, 1.3), OK, "{what}");

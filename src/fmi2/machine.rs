@@ -153,12 +153,28 @@ crate::skin::checked_calls! {
     /// fmi2NewDiscreteStates: an event storm or another failure gives fmi2Discard, with
     /// terminateSimulation set by the skin.
     new_discrete_states() -> Result<EventUpdate, Status> = "fmi2NewDiscreteStates", ModelExchange, allowed::EVENT => new_discrete_states;
-    set_time(t: f64) -> Outcome = "fmi2SetTime", ModelExchange, allowed::SET_TIME => set_time;
     set_continuous_states(x: &[f64]) -> Outcome = "fmi2SetContinuousStates", ModelExchange, allowed::CONTINUOUS => set_continuous_states;
     get_derivatives(out: &mut [f64]) -> Outcome = "fmi2GetDerivatives", ModelExchange, allowed::DERIVATIVES => get_derivatives;
     get_continuous_states(out: &mut [f64]) -> Outcome = "fmi2GetContinuousStates", ModelExchange, allowed::STATES => get_continuous_states;
     get_event_indicators(out: &mut [f64]) -> Outcome = "fmi2GetEventIndicators", ModelExchange, allowed::STATES => get_event_indicators;
     get_nominals(out: &mut [f64]) -> Outcome = "fmi2GetNominalsOfContinuousStates", ModelExchange, allowed::NOMINALS => get_nominals;
+}
+
+/// fmi2SetTime: a time the instance may not compute at (before a bound of `TimeFloor`, past
+/// the stop time) ends the simulation: "The simulation cannot be continued with this FMU
+/// instance" (§2.1.3, fmi2Error), so the instance goes to Terminated, where its values can
+/// still be read and a saved FMU state set back, as FMI 3.0 makes every fmi3Error do. An
+/// importer that swallows the error (fmpy's CVode callbacks print it and go on) then fails at
+/// its next call instead of integrating with derivatives that were never computed. A time
+/// that is not a number is only a refused argument.
+pub fn set_time(inst: &mut Instance, t: f64) -> Outcome {
+    const F: &str = "fmi2SetTime";
+    inst.check_for(F, Interface::ModelExchange, allowed::SET_TIME)?;
+    let r = inst.set_time(F, t);
+    if r.is_err() && t.is_finite() {
+        inst.state = State::Terminated;
+    }
+    r
 }
 
 pub fn enter_continuous_time_mode(inst: &mut Instance) -> Outcome {
