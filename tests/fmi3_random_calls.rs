@@ -1192,7 +1192,9 @@ fn random_fmi3_call_sequences_never_crash_and_follow_the_state_machine() {
     let fmi3 = Fmi3::load();
     let more = More::load(&fmi3.lib);
     let cases: u32 = std::env::var("AERO_FMU_RANDOM_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
-    let config = ProptestConfig { cases, failure_persistence: None, ..ProptestConfig::default() };
+    // Shrinking a failing sequence of hundreds of calls runs it again and again; bounded, so
+    // that a failure is reported within minutes instead of running into CI's time limit.
+    let config = ProptestConfig { cases, failure_persistence: None, max_shrink_iters: 200, max_shrink_time: 120_000, ..ProptestConfig::default() };
     let calls = std::cell::Cell::new(0usize);
     let started = std::time::Instant::now();
     // Nine in ten operations are those of an importer that keeps to the state machine (their

@@ -510,7 +510,9 @@ fn random_call_sequences_never_crash_and_follow_the_state_machine() {
     // Counted by the library itself: a panic caught in an instance without a logger is seen too.
     let caught_panics: extern "C" fn() -> u64 = unsafe { fmi.lib.get("aero_fmu_caught_panics") };
     let cases: u32 = std::env::var("AERO_FMU_RANDOM_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
-    let config = ProptestConfig { cases, failure_persistence: None, ..ProptestConfig::default() };
+    // Shrinking a failing sequence of hundreds of calls runs it again and again; bounded, so
+    // that a failure is reported within minutes instead of running into CI's time limit.
+    let config = ProptestConfig { cases, failure_persistence: None, max_shrink_iters: 200, max_shrink_time: 120_000, ..ProptestConfig::default() };
     proptest!(config, |(ops in prop::collection::vec(op(), CALLS_PER_CASE))| {
         let panics_before = caught_panics();
         let mut s = Session { fmi: &fmi, slots: [std::ptr::null_mut(); 6], shadows: [None; 6], states: [std::ptr::null_mut(); 6], saved: [None; 6], next_env: 100_000, caught_panics };
