@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{37a906e5-907b-5577-e23a-0c9df443722c}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="aero-fmu 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{a24a6c4a-7af4-4ea3-a61c-f80d961ace3e}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>

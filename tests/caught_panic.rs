@@ -1,25 +1,26 @@
 //! A panic inside the library never unwinds into the importer: the guard that every FMI
 //! function runs in catches it, returns fmi2Error, tells the logger, counts it, and puts the
 //! instance in the Error state, from which only fmi2Reset (or fmi2FreeInstance) leads out.
-//! The panic comes from `aero_fmu_panic_for_test`, a hook of debug builds that panics inside
+//! The panic comes from `fmu_core_panic_for_test`, a hook of debug builds that panics inside
 //! that same guard. Run on Linux and, by tests/windows/rust-tests.sh, on the DLL under wine.
 //!
 //! One test only: the panic counter is global to the library, and another test panicking in
 //! the same process at the same time would change it.
 
 mod common;
-use aero_fmu::models::{by_identifier, controller, daq, helicopter};
+use aero_fmu::by_identifier;
+use aero_models::{controller, daq, helicopter};
 use common::states::{CS, ME};
 use common::*;
 use std::ffi::c_int;
 
-const POISONED: &str = "aero_fmu_panic_for_test: internal error (panic caught); the instance must be reset or freed";
+const POISONED: &str = "fmu_core_panic_for_test: internal error (panic caught); the instance must be reset or freed";
 
 #[test]
 fn a_panic_is_caught_reported_and_poisons_the_instance_until_reset() {
     let fmi = Fmi::load();
-    let panic_for_test: unsafe extern "C" fn(Component) -> c_int = unsafe { fmi.lib.get("aero_fmu_panic_for_test") };
-    let caught_panics: extern "C" fn() -> u64 = unsafe { fmi.lib.get("aero_fmu_caught_panics") };
+    let panic_for_test: unsafe extern "C" fn(Component) -> c_int = unsafe { fmi.lib.get("fmu_core_panic_for_test") };
+    let caught_panics: extern "C" fn() -> u64 = unsafe { fmi.lib.get("fmu_core_caught_panics") };
     let set_time: unsafe extern "C" fn(Component, f64) -> c_int = unsafe { fmi.lib.get("fmi2SetTime") };
 
     // No instance, nothing to run: refused before the guard, no panic.

@@ -5,7 +5,7 @@
 //! Event Mode) as in plain Co-Simulation.
 
 mod common;
-use aero_fmu::models::daq::*;
+use aero_models::daq::*;
 use common::fmi3::Fmi3;
 use common::*;
 use std::f64::consts::TAU;
@@ -321,7 +321,7 @@ fn integer_parameters_must_be_whole_numbers_in_range() {
 /// the bit, over the paper's 50 s (l = 1): every value of plant and controller, every step.
 #[test]
 fn the_three_fmu_loop_with_defaults_is_the_two_fmu_loop() {
-    use aero_fmu::models::controller;
+    use aero_models::controller;
     let fmi = Fmi::load();
     let h = 1e-3;
     let steps = (loop_seconds() / h) as usize;

@@ -1,7 +1,7 @@
 //! The C ABI as an importer sees it: the real shared library loaded with dlopen.
 
 mod common;
-use aero_fmu::models::{controller, helicopter};
+use aero_models::{controller, helicopter};
 use common::*;
 use std::ffi::{CString, c_char};
 
@@ -85,7 +85,7 @@ fn version_and_platform() {
 #[test]
 fn instantiate_refuses_bad_arguments_and_logs_why() {
     let fmi = Fmi::load();
-    let guid = CString::new(aero_fmu::model_description::guid(&helicopter::INFO)).unwrap();
+    let guid = CString::new(fmu_core::model_description::guid(&helicopter::INFO)).unwrap();
     let cb = Callbacks { logger: Some(record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: 101 as *mut _ };
     let name = c"plant".as_ptr();
     unsafe {

@@ -3,7 +3,7 @@
 //! version (instances, FMU states) must be refused by the other.
 
 mod common;
-use aero_fmu::models::{controller, helicopter};
+use aero_models::{controller, helicopter};
 use common::fmi3::Fmi3;
 use common::*;
 use std::ffi::{c_int, c_void};
@@ -137,7 +137,7 @@ fn the_paper_loop_through_fmi3_is_bit_identical_to_fmi2() {
 #[test]
 fn time_is_the_independent_variable() {
     let fmi3 = Fmi3::load();
-    let time = aero_fmu::fmi3::description::TIME;
+    let time = fmu_core::fmi3::description::TIME;
     let p = fmi3.instantiate_cs("Helicopter2DOF", 603);
     fmi3.initialize_with(p, 0.5, &[]);
     assert_eq!(fmi3.step(p, 0.5, 0.25).0, OK);
@@ -482,7 +482,7 @@ fn event_indicator_variables_read_the_event_indicators() {
     let c = fmi3.instantiate_me("QuantizedAdaptiveController", 612);
     // Continuous mode with quantization: the indicators are the distances to the cell edges.
     fmi3.initialize_with(c, 0.0, &[(controller::SAMPLE_PERIOD, 0.0), (controller::L[0], 1.0), (controller::L[1], 1.0), (controller::PITCH, 0.3)]);
-    let first = aero_fmu::fmi3::description::FIRST_EVENT_INDICATOR;
+    let first = fmu_core::fmi3::description::FIRST_EVENT_INDICATOR;
     let vrs = [first, first + 1];
     let (mut by_variable, mut by_function) = ([0.0; 2], [0.0; 2]);
     let get_indicators: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int = unsafe { fmi3.lib.get("fmi3GetEventIndicators") };
@@ -503,11 +503,11 @@ fn variable_dependencies_are_the_tables() {
     let number: unsafe extern "C" fn(Component, u32, *mut usize) -> c_int = unsafe { fmi3.lib.get("fmi3GetNumberOfVariableDependencies") };
     type Deps = unsafe extern "C" fn(Component, u32, *mut usize, *mut u32, *mut usize, *mut c_int, usize) -> c_int;
     let deps: Deps = unsafe { fmi3.lib.get("fmi3GetVariableDependencies") };
-    for (id, table) in [("Helicopter2DOF", &helicopter::VARIABLES[..]), ("QuantizedAdaptiveController", &controller::VARIABLES[..]), ("AeroDAQ", &aero_fmu::models::daq::VARIABLES[..])] {
+    for (id, table) in [("Helicopter2DOF", &helicopter::VARIABLES[..]), ("QuantizedAdaptiveController", &controller::VARIABLES[..]), ("AeroDAQ", &aero_models::daq::VARIABLES[..])] {
         let c = fmi3.instantiate_cs(id, 613);
         let mut checked = 0;
-        for v in table.iter().filter(|v| v.causality == aero_fmu::variables::Causality::Output || v.derivative_of.is_some()) {
-            let aero_fmu::variables::Dependencies::On(list) = v.dependencies else { panic!("{} has no explicit list", v.name) };
+        for v in table.iter().filter(|v| v.causality == fmu_core::variables::Causality::Output || v.derivative_of.is_some()) {
+            let fmu_core::variables::Dependencies::On(list) = v.dependencies else { panic!("{} has no explicit list", v.name) };
             let mut n = usize::MAX;
             assert_eq!(unsafe { number(c, v.vr, &mut n) }, OK);
             assert_eq!(n, list.len() + v.depends_on_time as usize, "{}", v.name);
@@ -519,16 +519,16 @@ fn variable_dependencies_are_the_tables() {
         }
         assert!(checked >= 4);
         // The event indicators, not listed (every known): the inputs, the states, time.
-        let info = aero_fmu::models::by_identifier(id).unwrap();
-        let inputs = table.iter().filter(|v| v.causality == aero_fmu::variables::Causality::Input).count();
+        let info = aero_fmu::by_identifier(id).unwrap();
+        let inputs = table.iter().filter(|v| v.causality == fmu_core::variables::Causality::Input).count();
         for k in 0..info.event_indicators {
             let mut n = 0;
-            assert_eq!(unsafe { number(c, aero_fmu::fmi3::description::event_indicator_vr(k), &mut n) }, OK);
+            assert_eq!(unsafe { number(c, fmu_core::fmi3::description::event_indicator_vr(k), &mut n) }, OK);
             assert_eq!(n, inputs + info.states.len() + 1, "{id} event indicator {k}");
         }
         // A parameter is neither: refused.
         let mut n = 0;
-        assert_eq!(unsafe { number(c, table.iter().find(|v| v.causality == aero_fmu::variables::Causality::Parameter).unwrap().vr, &mut n) }, ERROR);
+        assert_eq!(unsafe { number(c, table.iter().find(|v| v.causality == fmu_core::variables::Causality::Parameter).unwrap().vr, &mut n) }, ERROR);
         unsafe { (fmi3.free)(c) };
     }
 }

@@ -5,7 +5,7 @@
 //! panic counter is global to the library.
 
 mod common;
-use aero_fmu::models::controller;
+use aero_models::controller;
 use common::fmi3::Fmi3;
 use common::*;
 use std::ffi::c_int;
@@ -13,8 +13,8 @@ use std::ffi::c_int;
 #[test]
 fn a_panic_is_caught_and_poisons_the_fmi3_instance_until_reset() {
     let fmi3 = Fmi3::load();
-    let panic_for_test: unsafe extern "C" fn(Component) -> c_int = unsafe { fmi3.lib.get("aero_fmu_panic_for_test") };
-    let caught_panics: extern "C" fn() -> u64 = unsafe { fmi3.lib.get("aero_fmu_caught_panics") };
+    let panic_for_test: unsafe extern "C" fn(Component) -> c_int = unsafe { fmi3.lib.get("fmu_core_panic_for_test") };
+    let caught_panics: extern "C" fn() -> u64 = unsafe { fmi3.lib.get("fmu_core_caught_panics") };
     let reset: unsafe extern "C" fn(Component) -> c_int = unsafe { fmi3.lib.get("fmi3Reset") };
     for (me, env) in [(false, 950), (true, 951)] {
         let c = fmi3.instantiate_as("QuantizedAdaptiveController", env, me);

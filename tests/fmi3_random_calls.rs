@@ -10,7 +10,7 @@
 //! tests/fmi3_state_machine.rs holds). Instantiation must give an instance exactly for valid
 //! arguments; a saved FMU state must restore exactly (the state saved again serializes to the
 //! same bytes, the state machine's state and the clock's activation come back); the library's
-//! own count of caught panics (`aero_fmu_caught_panics`) must not move.
+//! own count of caught panics (`fmu_core_caught_panics`) must not move.
 //!
 //! The shadow also keeps the instance's time and its bounds (random_support `Times`: the start
 //! and stop time, the second last completed integrator step, the last fmi3EnterEventMode) and,
@@ -31,8 +31,9 @@
 mod common;
 #[path = "random_support/mod.rs"]
 mod random_support;
-use aero_fmu::fmi3::description::TIME;
-use aero_fmu::models::{by_identifier, controller};
+use fmu_core::fmi3::description::TIME;
+use aero_fmu::by_identifier;
+use aero_models::controller;
 use common::fmi3::{Fmi3, LogMessage, record_log_message};
 use common::fmi3_states::*;
 use common::*;
@@ -141,7 +142,7 @@ enum Class {
 
 impl Refs {
     fn resolve(&self, model: Option<u8>) -> Vec<u32> {
-        use aero_fmu::variables::{Causality, Type};
+        use fmu_core::variables::{Causality, Type};
         match (self, model) {
             (Refs::Random(v), _) => v.clone(),
             (Refs::Of(_, picks), None) => picks.iter().map(|&i| i as u32).collect(),
@@ -360,7 +361,7 @@ impl More {
                 n_dependencies: lib.get("fmi3GetNumberOfVariableDependencies"),
                 dependencies: lib.get("fmi3GetVariableDependencies"),
                 scheduled: lib.get("fmi3InstantiateScheduledExecution"),
-                caught_panics: lib.get("aero_fmu_caught_panics"),
+                caught_panics: lib.get("fmu_core_caught_panics"),
             }
         }
     }
@@ -512,7 +513,7 @@ impl Session<'_> {
 
     fn instantiate(&mut self, model: u8, kind: Kind, name: u8, logger: bool, logging_on: bool) {
         let token = match model {
-            0..3 => Some(CString::new(aero_fmu::fmi3::description::instantiation_token(by_identifier(IDS[model as usize]).unwrap())).unwrap()),
+            0..3 => Some(CString::new(fmu_core::fmi3::description::instantiation_token(by_identifier(IDS[model as usize]).unwrap())).unwrap()),
             3 => Some(CString::new("{00000000-bad-token}").unwrap()),
             _ => None,
         };
@@ -1030,7 +1031,7 @@ impl Session<'_> {
     /// (outputs are computed from these). None if a read was refused (the instance is then in
     /// Terminated, as the shadow has it).
     fn observe(&mut self, s: usize) -> Option<Vec<u64>> {
-        use aero_fmu::variables::{Causality, Type};
+        use fmu_core::variables::{Causality, Type};
         let sh = self.shadows[s % SLOTS]?;
         let info = by_identifier(IDS[sh.model as usize]).unwrap();
         let reals: Vec<u32> = info.variables.iter().filter(|v| (v.ty == Type::Real && matches!(v.causality, Causality::Input | Causality::Parameter)) || info.states.contains(&v.vr))

@@ -141,7 +141,7 @@ fn calls(m: &Subject) -> Vec<(&'static str, Call)> {
             let (mut a, mut b, mut e, mut t) = (false, false, false, 0.0);
             let get: unsafe extern "C" fn(Component, *const u32, usize, *mut f64, usize) -> c_int = lib().get("fmi3GetFloat64");
             let mut now = 0.0;
-            get(c, &aero_fmu::fmi3::description::TIME, 1, &mut now, 1);
+            get(c, &fmu_core::fmi3::description::TIME, 1, &mut now, 1);
             f(c, now, 1e-3, true, &mut a, &mut b, &mut e, &mut t)
         }),
         call!("fmi3ActivateModelPartition", fn(u32, f64), |f, c| f(c, 1000, 0.0)),
@@ -272,13 +272,13 @@ fn what_the_fmus_do_not_declare_is_refused_at_instantiation() {
     let fmi3 = Fmi3::load();
     type Se = unsafe extern "C" fn(*const c_char, *const c_char, *const c_char, bool, bool, *mut c_void, Option<common::fmi3::LogMessage>, *const c_void, *const c_void, *const c_void) -> Component;
     let se: Se = unsafe { fmi3.lib.get("fmi3InstantiateScheduledExecution") };
-    let token = std::ffi::CString::new(aero_fmu::fmi3::description::instantiation_token(&aero_fmu::models::helicopter::INFO)).unwrap();
+    let token = std::ffi::CString::new(fmu_core::fmi3::description::instantiation_token(&aero_models::helicopter::INFO)).unwrap();
     let env = 790;
     unsafe {
         let c = se(c"plant".as_ptr(), token.as_ptr(), std::ptr::null(), false, false, env as *mut c_void, Some(common::fmi3::record_log_message), std::ptr::null(), std::ptr::null(), std::ptr::null());
         assert!(c.is_null());
     }
-    let vr = [aero_fmu::models::helicopter::U1];
+    let vr = [aero_models::helicopter::U1];
     let name = c"plant";
     let with_intermediate = unsafe {
         (fmi3.instantiate_cs)(name.as_ptr(), token.as_ptr(), std::ptr::null(), false, false, false, false, vr.as_ptr(), 1, env as *mut c_void, Some(common::fmi3::record_log_message), std::ptr::null())

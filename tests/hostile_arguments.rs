@@ -4,7 +4,7 @@
 //! function, and the instance stays usable.
 
 mod common;
-use aero_fmu::models::controller;
+use aero_models::controller;
 use common::*;
 use std::ffi::{CString, c_int};
 
@@ -24,7 +24,7 @@ fn last_message_names(env: usize, function: &str) {
 fn instantiate_without_callback_functions_returns_null() {
     let fmi = Fmi::load();
     for id in MODELS {
-        let guid = CString::new(aero_fmu::model_description::guid(aero_fmu::models::by_identifier(id).unwrap())).unwrap();
+        let guid = CString::new(fmu_core::model_description::guid(aero_fmu::by_identifier(id).unwrap())).unwrap();
         for fmu_type in [CS, ME] {
             let c = unsafe { (fmi.instantiate)(c"x".as_ptr(), fmu_type, guid.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 1) };
             assert!(c.is_null(), "{id} type {fmu_type}: functions = NULL must give NULL");

@@ -1,15 +1,16 @@
 //! The variable tables are the one source of truth; these tests keep them and the committed
 //! modelDescription files consistent.
 
-use aero_fmu::fmi3::description::{self as fmi3, FIRST_EVENT_INDICATOR, TIME, event_indicator_vr, instantiation_token};
-use aero_fmu::model_description::{guid, model_description};
-use aero_fmu::models::ALL;
-use aero_fmu::variables::{Causality, Dependencies, Initial, Type, Variability, unit};
+use fmu_core::fmi3::description::{self as fmi3, FIRST_EVENT_INDICATOR, TIME, event_indicator_vr, instantiation_token};
+use fmu_core::model_description::{guid, model_description};
+use aero_fmu::MODELS as ALL;
+use fmu_core::model::{DefaultExperiment, ModelInfo};
+use fmu_core::variables::{Causality, Dependencies, Initial, Type, Variability, Variable, unit};
 use std::collections::HashSet;
 use std::path::Path;
 
 /// Every model's committed copy under `dir` is what `render` writes.
-fn assert_committed(dir: &str, render: fn(&aero_fmu::model::ModelInfo) -> String) {
+fn assert_committed(dir: &str, render: fn(&fmu_core::model::ModelInfo) -> String) {
     for info in ALL {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir).join(format!("{}.xml", info.model_identifier));
         let committed = std::fs::read_to_string(&path).unwrap_or_default();
@@ -104,13 +105,37 @@ fn names_that_tools_rely_on() {
     }
 }
 
+/// Variants of `info` that differ in one fact each that the descriptions show.
+fn altered(info: &'static ModelInfo) -> Vec<(&'static str, ModelInfo)> {
+    let with_variables = |f: fn(&mut Variable)| {
+        let mut vars = info.variables.to_vec();
+        f(vars.last_mut().unwrap());
+        ModelInfo { variables: Vec::leak(vars), ..*info }
+    };
+    vec![
+        ("description", ModelInfo { description: "another description", ..*info }),
+        ("stop time", ModelInfo { experiment: DefaultExperiment { stop_time: info.experiment.stop_time + 1.0, ..info.experiment }, ..*info }),
+        ("a start value", with_variables(|v| v.start = Some(v.start.unwrap_or(0.0) + 1.0))),
+        ("a unit", with_variables(|v| v.unit = Some("kg"))),
+        ("a name", with_variables(|v| v.name = "renamed")),
+        ("a causality", with_variables(|v| v.causality = if v.causality == Causality::Local { Causality::Output } else { Causality::Local })),
+    ]
+}
+
 #[test]
 fn guids_differ_and_follow_the_content() {
-    let g: Vec<&str> = ALL.iter().map(|m| guid(m)).collect();
-    assert_ne!(g[0], g[1]);
+    let g: Vec<String> = ALL.iter().map(|m| guid(m)).collect();
+    for (i, a) in g.iter().enumerate() {
+        for b in &g[..i] {
+            assert_ne!(a, b, "two models share a GUID");
+        }
+    }
     for (info, g) in ALL.iter().zip(&g) {
         assert!(model_description(info).contains(&format!("guid=\"{g}\"")));
         assert_eq!(g.len(), 38);
+        for (fact, changed) in altered(info) {
+            assert_ne!(guid(&changed), *g, "{}: changing {fact} left the GUID as it was", info.model_identifier);
+        }
     }
 }
 
@@ -121,13 +146,17 @@ fn reals_are_written_readably_and_exactly() {
     // Empty attributes only where they mean something: no direct feedthrough.
     assert!(!xml.replace("dependencies=\"\"", "").contains("=\"\""), "no empty attributes");
     let start = xml.split("name=\"l_cm\"").nth(1).unwrap().split("start=\"").nth(1).unwrap().split('"').next().unwrap();
-    assert_eq!(start.parse::<f64>().unwrap(), aero_fmu::models::helicopter::defaults::L_CM);
+    assert_eq!(start.parse::<f64>().unwrap(), aero_models::helicopter::defaults::L_CM);
 }
 
 #[test]
 fn instantiation_tokens_follow_the_content_and_differ_from_the_guids() {
-    let tokens: Vec<&str> = ALL.iter().map(|m| instantiation_token(m)).collect();
-    assert_ne!(tokens[0], tokens[1]);
+    let tokens: Vec<String> = ALL.iter().map(|m| instantiation_token(m)).collect();
+    for (i, a) in tokens.iter().enumerate() {
+        for b in &tokens[..i] {
+            assert_ne!(a, b, "two models share an instantiationToken");
+        }
+    }
     for (info, token) in ALL.iter().zip(&tokens) {
         let xml = fmi3::model_description(info);
         assert!(xml.contains(&format!("instantiationToken=\"{token}\"")));
@@ -136,8 +165,9 @@ fn instantiation_tokens_follow_the_content_and_differ_from_the_guids() {
         assert_eq!(token.len(), 38);
         assert!(token.starts_with('{') && token.ends_with('}'));
         assert_ne!(*token, guid(info));
-        // Computed once: the same pointer every call.
-        assert!(core::ptr::eq(*token, instantiation_token(info)));
+        for (fact, changed) in altered(info) {
+            assert_ne!(instantiation_token(&changed), *token, "{}: changing {fact} left the token as it was", info.model_identifier);
+        }
     }
 }
 
@@ -185,15 +215,15 @@ fn fmi3_dependencies_are_value_references() {
     // der(pitch_rate) of the plant depends on u1, u2, pitch, pitch_rate, yaw_rate and the two
     // motor lags' voltages: value references 0, 1, 2, 4, 5, 32, 33 (FMI 2.0 writes their
     // 1-based indices 1 2 3 5 6 33 34).
-    let xml = fmi3::model_description(&aero_fmu::models::helicopter::INFO);
-    let der = aero_fmu::models::helicopter::DER[2];
+    let xml = fmi3::model_description(&aero_models::helicopter::INFO);
+    let der = aero_models::helicopter::DER[2];
     assert!(xml.contains(&format!("<ContinuousStateDerivative valueReference=\"{der}\" dependencies=\"0 1 2 4 5 32 33\"/>")), "{xml}");
-    assert!(model_description(&aero_fmu::models::helicopter::INFO).contains("dependencies=\"1 2 3 5 6 33 34\""));
+    assert!(model_description(&aero_models::helicopter::INFO).contains("dependencies=\"1 2 3 5 6 33 34\""));
 }
 
 #[test]
 fn fmi3_sample_clock_is_a_fixed_periodic_input_clock() {
-    let info = &aero_fmu::models::controller::INFO;
+    let info = &aero_models::controller::INFO;
     let clock = info.clock.as_ref().unwrap();
     let xml = fmi3::model_description(info);
     let element = xml.split("<Clock ").nth(1).unwrap().split("/>").next().unwrap();
@@ -205,12 +235,12 @@ fn fmi3_sample_clock_is_a_fixed_periodic_input_clock() {
     assert_eq!(info.variables[clock.period as usize].variability, Variability::Fixed);
     // No clocked variables: u1 and u2 are read at every step in Co-Simulation without Event Mode.
     assert!(!xml.contains("clocks="));
-    assert!(!fmi3::model_description(&aero_fmu::models::helicopter::INFO).contains("<Clock "));
+    assert!(!fmi3::model_description(&aero_models::helicopter::INFO).contains("<Clock "));
 }
 
 #[test]
 fn time_dependence_is_declared_where_the_reference_enters() {
-    use aero_fmu::models::controller::{REF, REF_EXT};
+    use aero_models::controller::{REF, REF_EXT};
     for info in ALL {
         for v in info.variables {
             if v.depends_on_time {
@@ -220,13 +250,13 @@ fn time_dependence_is_declared_where_the_reference_enters() {
     }
     // The plant is autonomous; in the controller the reference is the *_ref_ext inputs or the
     // internal sine generator, so exactly what depends on those inputs depends on time.
-    assert!(aero_fmu::models::helicopter::INFO.variables.iter().all(|v| !v.depends_on_time));
-    for v in aero_fmu::models::controller::INFO.variables {
+    assert!(aero_models::helicopter::INFO.variables.iter().all(|v| !v.depends_on_time));
+    for v in aero_models::controller::INFO.variables {
         let on_reference = matches!(v.dependencies, Dependencies::On(d) if d.iter().any(|k| REF_EXT.contains(k)));
         assert_eq!(v.depends_on_time, on_reference, "{}", v.name);
     }
-    let xml = fmi3::model_description(&aero_fmu::models::controller::INFO);
+    let xml = fmi3::model_description(&aero_models::controller::INFO);
     assert!(xml.contains(&format!("<Output valueReference=\"{}\" dependencies=\"4 {TIME}\"/>", REF[0])), "pitch_ref depends on time");
     // FMI 2.0 has no variable for time: its list stays the inputs'.
-    assert!(!model_description(&aero_fmu::models::controller::INFO).contains("1001"));
+    assert!(!model_description(&aero_models::controller::INFO).contains("1001"));
 }

@@ -3,7 +3,7 @@
 //! Initialization Mode too), event handling of the controller, and FMU state in ME.
 
 mod common;
-use aero_fmu::models::{controller, helicopter};
+use aero_models::{controller, helicopter};
 use common::*;
 use std::ffi::{c_int, c_void};
 
@@ -158,7 +158,7 @@ enum Drive {
 /// branch the model documents. Pairs that ModelStructure lists as independent must be 0.
 #[test]
 fn controller_partials_match_central_differences() {
-    use aero_fmu::variables::{Causality, Dependencies};
+    use fmu_core::variables::{Causality, Dependencies};
     let fmi = Fmi::load();
     let me = Me::load(&fmi.lib);
     let table = &controller::VARIABLES;

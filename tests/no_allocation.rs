@@ -5,13 +5,29 @@
 //! they please (a loaded machine once gave 4 such allocations during the loop), and the step
 //! path runs on the caller's thread, which is what an importer's real-time context is.
 
-use aero_fmu::fmi2::ffi::*;
-use aero_fmu::model_description::guid;
-use aero_fmu::models::{controller, daq, helicopter};
+use fmu_core::fmi2::ffi::{Boolean, CallbackFunctions, Component, Real};
+use fmu_core::variables::ValueReference;
+use fmu_core::model_description::guid;
+use aero_models::{controller, daq, helicopter};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::ffi::CString;
+use std::ffi::{CString, c_char, c_int};
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+// The library's own exports, linked from its rlib into this test binary, so that the counting
+// allocator below is the one they allocate with.
+use aero_fmu as _;
+unsafe extern "C" {
+    fn fmi2Instantiate(name: *const c_char, kind: c_int, guid: *const c_char, resources: *const c_char, functions: *const CallbackFunctions, visible: Boolean, logging_on: Boolean) -> Component;
+    fn fmi2FreeInstance(c: Component);
+    fn fmi2SetupExperiment(c: Component, tolerance_defined: Boolean, tolerance: Real, start: Real, stop_defined: Boolean, stop: Real) -> c_int;
+    fn fmi2EnterInitializationMode(c: Component) -> c_int;
+    fn fmi2ExitInitializationMode(c: Component) -> c_int;
+    fn fmi2DoStep(c: Component, t: Real, h: Real, no_set_prior: Boolean) -> c_int;
+    fn fmi2GetReal(c: Component, vr: *const ValueReference, n: usize, values: *mut Real) -> c_int;
+    fn fmi2SetReal(c: Component, vr: *const ValueReference, n: usize, values: *const Real) -> c_int;
+    fn fmi2GetBoolean(c: Component, vr: *const ValueReference, n: usize, values: *mut Boolean) -> c_int;
+}
 
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
@@ -45,7 +61,7 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-fn instantiate(info: &aero_fmu::model::ModelInfo, parameters: &[(u32, f64)]) -> Component {
+fn instantiate(info: &fmu_core::model::ModelInfo, parameters: &[(u32, f64)]) -> Component {
     let g = CString::new(guid(info)).unwrap();
     // No logger: the struct is required, its logger is not.
     let functions = CallbackFunctions { logger: None, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() };

@@ -5,7 +5,7 @@
 //! whatever the effects' other parameters are.
 
 mod common;
-use aero_fmu::models::helicopter::{self as heli, defaults};
+use aero_models::helicopter::{self as heli, defaults};
 use common::*;
 
 /// A Co-Simulation plant with `parameters` set in initialization mode, at t = 0.
@@ -177,7 +177,7 @@ fn effects_off_are_bit_identical_whatever_their_other_parameters() {
     };
     let defaults = run(&[]);
     let others = run(&[(heli::THRUST_REFERENCE_VOLTAGE, 7.0), (heli::COULOMB_SMOOTHING_VELOCITY, 3.0)]);
-    let index = |vr: u32| heli::VARIABLES.iter().filter(|v| v.ty == aero_fmu::variables::Type::Real).position(|v| v.vr == vr).unwrap();
+    let index = |vr: u32| heli::VARIABLES.iter().filter(|v| v.ty == fmu_core::variables::Type::Real).position(|v| v.vr == vr).unwrap();
     let (vref, ws) = (index(heli::THRUST_REFERENCE_VOLTAGE), index(heli::COULOMB_SMOOTHING_VELOCITY));
     for (a, b) in defaults.iter().zip(&others) {
         for (i, (x, y)) in a.iter().zip(b).enumerate() {

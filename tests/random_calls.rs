@@ -6,7 +6,7 @@
 //! Each call is held against the driver's shadow of the standard's state machine
 //! (tests/common/states.rs): a call the standard forbids must return fmi2Error; one it allows
 //! must not be refused for its state; a saved state must restore on an instance of the same
-//! model and interface. Panics are counted by the library itself (`aero_fmu_caught_panics`),
+//! model and interface. Panics are counted by the library itself (`fmu_core_caught_panics`),
 //! so that they are seen in instances without a logger too.
 //!
 //! In Model Exchange the shadow keeps the instance's time and its bounds (random_support
@@ -207,7 +207,7 @@ impl Session<'_> {
                     let ids = ["Helicopter2DOF", "QuantizedAdaptiveController", "AeroDAQ"];
                     let guid = match *model {
                         3 => std::ffi::CString::new("{00000000-bad-guid}").unwrap(),
-                        m => std::ffi::CString::new(aero_fmu::model_description::guid(aero_fmu::models::by_identifier(ids[m as usize]).unwrap())).unwrap(),
+                        m => std::ffi::CString::new(fmu_core::model_description::guid(aero_fmu::by_identifier(ids[m as usize]).unwrap())).unwrap(),
                     };
                     // 0: no callback struct (must be refused), 1: a struct without a logger,
                     // otherwise the recording logger with an environment of this instance's own.
@@ -508,7 +508,7 @@ fn current_time(f: &Fmi, c: Component) -> f64 {
 fn random_call_sequences_never_crash_and_follow_the_state_machine() {
     let fmi = Fmi::load();
     // Counted by the library itself: a panic caught in an instance without a logger is seen too.
-    let caught_panics: extern "C" fn() -> u64 = unsafe { fmi.lib.get("aero_fmu_caught_panics") };
+    let caught_panics: extern "C" fn() -> u64 = unsafe { fmi.lib.get("fmu_core_caught_panics") };
     let cases: u32 = std::env::var("AERO_FMU_RANDOM_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
     // Shrinking a failing sequence of hundreds of calls runs it again and again; bounded, so
     // that a failure is reported within minutes instead of running into CI's time limit.

@@ -1,7 +1,7 @@
 //! Numerical faults, many instances, many threads — through the real shared library.
 
 mod common;
-use aero_fmu::models::{controller, helicopter};
+use aero_models::{controller, helicopter};
 use common::*;
 
 #[test]

@@ -10,7 +10,7 @@ use std::ffi::{c_char, c_int, c_void};
 
 /// An instance of `m` and `interface` driven into state `s`.
 fn instance_in(fmi: &Fmi, m: &Subject, interface: c_int, s: S, env: usize) -> Component {
-    use aero_fmu::models::{controller, daq, helicopter};
+    use aero_models::{controller, daq, helicopter};
     let c = fmi.instantiate_as(m.id, env, interface);
     assert!(!c.is_null());
     unsafe {

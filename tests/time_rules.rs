@@ -10,7 +10,7 @@
 //!   between its ticks.
 
 mod common;
-use aero_fmu::models::{controller, daq};
+use aero_models::{controller, daq};
 use common::fmi3::Fmi3;
 use common::*;
 use std::ffi::{c_int, c_void};

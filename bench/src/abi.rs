@@ -14,7 +14,7 @@ pub const CO_SIMULATION: c_int = 1;
 pub type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
 
 /// `fmi2CallbackFunctions`, declared here from the standard rather than taken from
-/// `aero_fmu::fmi2::ffi`, so that a layout mistake there would show here as a failing call.
+/// `fmu_core::fmi2::ffi`, so that a layout mistake there would show here as a failing call.
 #[repr(C)]
 pub struct CallbackFunctions {
     pub logger: Option<Logger>,

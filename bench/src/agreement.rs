@@ -7,7 +7,7 @@
 
 use crate::abi::{Api, ValueReference};
 use crate::fmu::{CFmu, CONTROLLER, DirectFmu, Fmu, Model, PLANT, check, library_guid};
-use aero_fmu::models::{controller as ctl, helicopter as heli};
+use aero_models::{controller as ctl, helicopter as heli};
 
 /// Communication step of every comparison and of the bench.
 pub const H: f64 = 1e-3;
@@ -138,8 +138,8 @@ pub fn loop_difference(
 /// with default parameters, one row of four per communication point: plausible values for
 /// the bench to feed the controller.
 pub fn closed_loop_inputs(n: usize) -> Result<Vec<f64>, String> {
-    let mut plant = DirectFmu::start(PLANT.info, &[])?;
-    let mut controller = DirectFmu::start(CONTROLLER.info, &[])?;
+    let mut plant = DirectFmu::<aero_models::Helicopter>::start(&[])?;
+    let mut controller = DirectFmu::<aero_models::Controller>::start(&[])?;
     let mut rows = Vec::with_capacity(4 * n);
     for k in 0..n {
         let y = read_plant(&mut plant)?;
@@ -183,8 +183,8 @@ impl Agreement {
     /// Run every comparison over `steps` steps; `library` (the .so's table) adds the checks
     /// that the library computes what the linked Rust code computes.
     pub fn measure(steps: usize, library_api: Option<Api>) -> Result<Agreement, String> {
-        let rust_plant = || DirectFmu::start(PLANT.info, &plant_init());
-        let rust_controller = |init: &[(ValueReference, f64)]| DirectFmu::start(CONTROLLER.info, init);
+        let rust_plant = || DirectFmu::<aero_models::Helicopter>::start(&plant_init());
+        let rust_controller = |init: &[(ValueReference, f64)]| DirectFmu::<aero_models::Controller>::start(init);
         let plant_c = plant_difference(&mut c_plant()?, &mut rust_plant()?, steps)?;
         let controller_c = controller_difference(&mut c_controller(&QUANTIZED)?, &mut rust_controller(&QUANTIZED)?, &mut rust_plant()?, steps)?;
         let loop_c = loop_difference((&mut c_plant()?, &mut c_controller(&[])?), (&mut rust_plant()?, &mut rust_controller(&[])?), steps)?;

@@ -1,14 +1,14 @@
 //! One instance to drive, whichever way it is reached: through a C function table (the shared
-//! library or a C baseline) or directly as `aero_fmu::instance::Instance`. The timing loops
+//! library or a C baseline) or directly as `fmu_core::instance::Instance`. The timing loops
 //! are generic over [`Fmu`], so the direct path has no dispatch of its own.
 
 use crate::abi::{self, Api, Component, ValueReference};
-use aero_fmu::fmi2::machine;
-use aero_fmu::instance::{Instance, Interface};
-use aero_fmu::logger::Logger;
-use aero_fmu::model::ModelInfo;
-use aero_fmu::models::{controller, helicopter};
-use aero_fmu::variables::Type;
+use fmu_core::fmi2::machine;
+use fmu_core::instance::{Instance, Interface};
+use fmu_core::logger::Logger;
+use fmu_core::model::ModelInfo;
+use aero_models::{controller, helicopter};
+use fmu_core::variables::Type;
 use std::ffi::{CStr, CString, c_int};
 
 /// The three calls of a master's step; each returns the fmi2Status code.
@@ -123,17 +123,17 @@ impl Fmu for CFmu {
 }
 
 /// The Rust instance itself, with no C boundary: what the shared library's functions call.
-pub struct DirectFmu(Box<Instance>);
+pub struct DirectFmu<M: fmu_core::model::Model>(Box<Instance<M>>);
 
-fn code(r: Result<aero_fmu::status::Status, aero_fmu::status::Status>) -> c_int {
+fn code(r: Result<fmu_core::status::Status, fmu_core::status::Status>) -> c_int {
     r.unwrap_or_else(|s| s) as c_int
 }
 
-impl DirectFmu {
+impl<M: fmu_core::model::Model> DirectFmu<M> {
     /// The same set-up as [`CFmu::start`], through the instance's methods.
-    pub fn start(info: &'static ModelInfo, init: &[(ValueReference, f64)]) -> Result<DirectFmu, String> {
+    pub fn start(init: &[(ValueReference, f64)]) -> Result<DirectFmu<M>, String> {
         let logger = Logger::new(None, std::ptr::null_mut(), "bench", false);
-        let mut inst = Box::new(Instance::new(info, Interface::CoSimulation, logger, false));
+        let mut inst = Box::new(Instance::<M>::new(Interface::CoSimulation, logger, false));
         let (vrs, values) = split(init);
         for (call, status) in [
             ("setup_experiment", code(machine::setup_experiment(&mut inst, None, 0.0, None))),
@@ -152,7 +152,7 @@ impl DirectFmu {
 // Not inlined: the library's functions cannot be inlined into an importer's loop either, and
 // with the whole program optimised at once (LTO) an inlined instance would have its parameters
 // hoisted out of the bench loop. What remains between this row and the library's is the C skin.
-impl Fmu for DirectFmu {
+impl<M: fmu_core::model::Model> Fmu for DirectFmu<M> {
     #[inline(never)]
     fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> c_int {
         code(machine::set(&mut self.0, "fmi2SetReal", Type::Real, vrs, values, |x| x))
@@ -169,7 +169,7 @@ impl Fmu for DirectFmu {
 
 /// The GUID the shared library expects for `model`.
 pub fn library_guid(model: &Model) -> CString {
-    CString::new(aero_fmu::model_description::guid(model.info)).expect("a GUID has no NUL")
+    CString::new(fmu_core::model_description::guid(model.info)).expect("a GUID has no NUL")
 }
 
 /// A status other than fmi2OK as an error that names the call.

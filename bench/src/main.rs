@@ -214,7 +214,8 @@ fn measure(model: &Model, way: Way, library: Api, inputs: &Inputs, o: &Options) 
     let result = match way {
         Way::C => run(&mut CFmu::start((model.baseline)(), model.baseline_guid, &init)?, model, inputs, o.n, o.m),
         Way::Library => run(&mut CFmu::start(library, &library_guid(model), &init)?, model, inputs, o.n, o.m),
-        Way::Rust => run(&mut DirectFmu::start(model.info, &init)?, model, inputs, o.n, o.m),
+        Way::Rust if core::ptr::eq(model.info, PLANT.info) => run(&mut DirectFmu::<aero_models::Helicopter>::start(&init)?, model, inputs, o.n, o.m),
+        Way::Rust => run(&mut DirectFmu::<aero_models::Controller>::start(&init)?, model, inputs, o.n, o.m),
     };
     result.map_err(|e| format!("{} {}: {e}", model.name, way.label()))
 }
@@ -289,7 +290,7 @@ fn bench(o: &Options) -> Result<(), String> {
     println!("library   {}", o.library.canonicalize().unwrap_or(o.library.clone()).display());
     println!("C         {}, -O2 -falign-functions=64", env!("BENCH_C_COMPILER"));
     // The plant's step has an AVX build, taken where the processor has AVX (same bits).
-    let kernel = if aero_fmu::cpu::avx() { "AVX (this processor has it)" } else { "baseline x86-64 (no AVX here)" };
+    let kernel = if aero_models::cpu::avx() { "AVX (this processor has it)" } else { "baseline x86-64 (no AVX here)" };
     println!("Rust      plant step compiled for {kernel}");
 
     let agreement = Agreement::measure(AGREEMENT_STEPS, Some(library))?;

@@ -1,7 +1,7 @@
 //! The C baselines compute what the Rust models compute, refuse what a conformant FMU must
 //! refuse, and the bench runs. Behaviour only: no test here looks at a timing.
 
-use aero_fmu::models::{controller as ctl, helicopter as heli};
+use aero_models::{controller as ctl, helicopter as heli};
 use aero_fmu_bench::abi::{self, Api, Component};
 use aero_fmu_bench::agreement::{self, Agreement, CONTROLLER_TOLERANCE, PLANT_TOLERANCE, QUANTIZED};
 use aero_fmu_bench::fmu::{CFmu, CONTROLLER, DirectFmu, Fmu, Model, PLANT, library_guid};
@@ -27,16 +27,16 @@ fn c_plant() -> CFmu {
     CFmu::start((PLANT.baseline)(), PLANT.baseline_guid, &agreement::plant_init()).unwrap()
 }
 
-fn rust_plant() -> DirectFmu {
-    DirectFmu::start(PLANT.info, &agreement::plant_init()).unwrap()
+fn rust_plant() -> DirectFmu<aero_models::Helicopter> {
+    DirectFmu::<aero_models::Helicopter>::start(&agreement::plant_init()).unwrap()
 }
 
 fn c_controller(init: &[(u32, f64)]) -> CFmu {
     CFmu::start((CONTROLLER.baseline)(), CONTROLLER.baseline_guid, init).unwrap()
 }
 
-fn rust_controller(init: &[(u32, f64)]) -> DirectFmu {
-    DirectFmu::start(CONTROLLER.info, init).unwrap()
+fn rust_controller(init: &[(u32, f64)]) -> DirectFmu<aero_models::Controller> {
+    DirectFmu::<aero_models::Controller>::start(init).unwrap()
 }
 
 fn read<const N: usize>(fmu: &mut impl Fmu, vrs: &[u32; N]) -> [f64; N] {

@@ -110,8 +110,8 @@ impl Fmi3 {
     }
 
     fn token(id: &str) -> CString {
-        let info = aero_fmu::models::by_identifier(id).unwrap();
-        CString::new(aero_fmu::fmi3::description::instantiation_token(info)).unwrap()
+        let info = aero_fmu::by_identifier(id).unwrap();
+        CString::new(fmu_core::fmi3::description::instantiation_token(info)).unwrap()
     }
 
     /// A Model Exchange instance of `id` logging to environment `env`.
@@ -195,8 +195,8 @@ impl Fmi3 {
     }
 
     /// The bits of every Real of `table` in instance `c`, in one get.
-    pub fn reals(&self, c: Component, table: &[aero_fmu::variables::Variable]) -> Vec<u64> {
-        let vrs: Vec<u32> = table.iter().filter(|v| v.ty == aero_fmu::variables::Type::Real).map(|v| v.vr).collect();
+    pub fn reals(&self, c: Component, table: &[fmu_core::variables::Variable]) -> Vec<u64> {
+        let vrs: Vec<u32> = table.iter().filter(|v| v.ty == fmu_core::variables::Type::Real).map(|v| v.vr).collect();
         let mut v = vec![0.0; vrs.len()];
         assert_eq!(unsafe { (self.get_float64)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), vrs.len()) }, OK);
         v.iter().map(|x| x.to_bits()).collect()

@@ -213,8 +213,8 @@ impl Fmi {
     }
 
     pub fn instantiate_as(&self, id: &str, env: usize, fmu_type: c_int) -> Component {
-        let info = aero_fmu::models::by_identifier(id).unwrap();
-        let guid = CString::new(aero_fmu::model_description::guid(info)).unwrap();
+        let info = aero_fmu::by_identifier(id).unwrap();
+        let guid = CString::new(fmu_core::model_description::guid(info)).unwrap();
         let cb = Callbacks { logger: Some(record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: env as *mut c_void };
         let name = CString::new(format!("{id}_{env}")).unwrap();
         unsafe { (self.instantiate)(name.as_ptr(), fmu_type, guid.as_ptr(), std::ptr::null(), &cb, 0, 0) }
@@ -231,8 +231,8 @@ impl Fmi {
     }
 
     /// The bits of every Real of `table` (the model's variables) in instance `c`, in one get.
-    pub fn reals(&self, c: Component, table: &[aero_fmu::variables::Variable]) -> Vec<u64> {
-        let vrs: Vec<u32> = table.iter().filter(|v| v.ty == aero_fmu::variables::Type::Real).map(|v| v.vr).collect();
+    pub fn reals(&self, c: Component, table: &[fmu_core::variables::Variable]) -> Vec<u64> {
+        let vrs: Vec<u32> = table.iter().filter(|v| v.ty == fmu_core::variables::Type::Real).map(|v| v.vr).collect();
         let mut v = vec![0.0; vrs.len()];
         assert_eq!(unsafe { (self.get_real)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }, OK);
         v.iter().map(|x| x.to_bits()).collect()
@@ -240,7 +240,7 @@ impl Fmi {
 
     /// The start value of a variable of either model, from the table.
     pub fn get_start(&self, vr: u32) -> f64 {
-        aero_fmu::models::helicopter::VARIABLES[vr as usize].start.unwrap()
+        aero_models::helicopter::VARIABLES[vr as usize].start.unwrap()
     }
 
     pub fn initialize(&self, c: Component, start: f64) {
@@ -283,7 +283,7 @@ impl<'a> Loop<'a> {
         let plant = fmi.instantiate_cs("Helicopter2DOF", env);
         let ctrl = fmi.instantiate_cs("QuantizedAdaptiveController", env);
         fmi.initialize(plant, 0.0);
-        let quantizer = aero_fmu::models::controller::L;
+        let quantizer = aero_models::controller::L;
         fmi.initialize_with(ctrl, 0.0, &[(quantizer[0], l), (quantizer[1], l)]);
         Loop { fmi, plant, ctrl, t: 0.0 }
     }
@@ -304,7 +304,7 @@ impl<'a> Loop<'a> {
 
     /// Every Real of both instances, for bit-wise comparison.
     pub fn snapshot(&self) -> Vec<u64> {
-        use aero_fmu::models::{controller, helicopter};
+        use aero_models::{controller, helicopter};
         let mut out = self.fmi.reals(self.plant, &helicopter::VARIABLES);
         out.extend(self.fmi.reals(self.ctrl, &controller::VARIABLES));
         out
@@ -354,7 +354,7 @@ pub struct Subject {
 }
 
 pub fn subjects() -> [Subject; 3] {
-    use aero_fmu::models::{controller, daq, helicopter};
+    use aero_models::{controller, daq, helicopter};
     [
         Subject { id: "Helicopter2DOF", output: helicopter::PITCH, input: helicopter::U1, flag: helicopter::PHI2_PRINTED, states: 6, indicators: 0, directional: true, clock: None },
         Subject {

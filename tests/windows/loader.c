@@ -192,7 +192,7 @@ static void load(Fmu *m, const char *dir) {
     *(void **)&m->state_size = need(m, "fmi2SerializedFMUstateSize");
     *(void **)&m->serialize = need(m, "fmi2SerializeFMUstate");
     *(void **)&m->deserialize = need(m, "fmi2DeSerializeFMUstate");
-    *(void **)&m->caught_panics = lib_sym(m->lib, "aero_fmu_caught_panics"); /* optional */
+    *(void **)&m->caught_panics = lib_sym(m->lib, "fmu_core_caught_panics"); /* optional */
 }
 
 #define OK(call) do { fmi2Status s_ = (call); if (s_ != 0) die("%s returned status %d (line %d)", #call, s_, __LINE__); } while (0)
@@ -391,7 +391,7 @@ int main(int argc, char **argv) {
     ctrl.free_instance(L.ci);
     OK(plant.terminate(L.pi));
     plant.free_instance(L.pi);
-    if (plant.caught_panics) printf("aero_fmu_caught_panics() = %llu\n", (unsigned long long)plant.caught_panics());
+    if (plant.caught_panics) printf("fmu_core_caught_panics() = %llu\n", (unsigned long long)plant.caught_panics());
     free(rows);
     return 0;
 }

@@ -48,12 +48,13 @@ for d in $imports; do
 done
 # Exports: the lines of the [Ordinal/Name Pointer] Table.
 exports="$(awk '/\[Ordinal\/Name Pointer\] Table/ {on = 1; next} on && /^[ \t]*\[/ {print $NF; next} on {on = 0}' "$out/objdump.txt" | sort)"
-# The FMI 3.0 skin declares the getters and setters of the types without variables through a
-# macro, one per line as `    fmi3Name(...`.
-fmi2_names="$(grep -ho 'fn fmi2[A-Za-z]*' src/fmi2/ffi.rs | cut -c4- | sort -u)"
-fmi3_names="$({ grep -ho 'fn fmi3[A-Za-z0-9]*' src/fmi3/ffi.rs | cut -c4-; grep -ho '^    fmi3[A-Za-z0-9]*(' src/fmi3/ffi.rs | tr -d ' ('; } | sort -u)"
-[[ $(echo "$fmi2_names" | wc -l) == 44 ]] || fail "expected the 44 fmi2 functions in src/fmi2/ffi.rs, found $(echo "$fmi2_names" | wc -l)"
-[[ $(echo "$fmi3_names" | wc -l) == 75 ]] || fail "expected the 75 fmi3 functions in src/fmi3/ffi.rs, found $(echo "$fmi3_names" | wc -l)"
+# The names `export_fmus!` expands: `fn fmiXName` for the functions written out, and one line
+# per function of the signature lists, `            fmiXName(...`.
+names() { { grep -ho "fn fmi$1[A-Za-z0-9]*" "$2" | cut -c4-; grep -ho "^            fmi$1[A-Za-z0-9]*(" "$2" | tr -d ' ('; } | sort -u; }
+fmi2_names="$(names 2 crates/fmu-core/src/fmi2/exports.rs)"
+fmi3_names="$(names 3 crates/fmu-core/src/fmi3/exports.rs)"
+[[ $(echo "$fmi2_names" | wc -l) == 44 ]] || fail "expected the 44 fmi2 functions in crates/fmu-core/src/fmi2/exports.rs, found $(echo "$fmi2_names" | wc -l)"
+[[ $(echo "$fmi3_names" | wc -l) == 75 ]] || fail "expected the 75 fmi3 functions in crates/fmu-core/src/fmi3/exports.rs, found $(echo "$fmi3_names" | wc -l)"
 expected="$(printf '%s\n%s\n' "$fmi2_names" "$fmi3_names" | sort)"
 if [[ $exports != "$expected" ]]; then
     diff <(echo "$expected") <(echo "$exports") >&2 || true

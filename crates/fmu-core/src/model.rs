@@ -9,6 +9,7 @@ use crate::variables::{Variable, ValueReference};
 pub struct StepFailure(pub String);
 
 /// Static facts about a model: its identity and its variable table.
+#[derive(Clone, Copy)]
 pub struct ModelInfo {
     pub model_identifier: &'static str,
     pub description: &'static str,
@@ -28,7 +29,6 @@ pub struct ModelInfo {
     /// The publication the equation numbers in the descriptions refer to (an HTML fragment for
     /// the documentation), if any.
     pub reference: Option<&'static str>,
-    pub new: fn() -> crate::models::AnyModel,
 }
 
 /// The experiment an importer runs by default.
@@ -43,6 +43,7 @@ pub struct DefaultExperiment {
 /// the parameter `period`, ticking the discrete variables `clocked`; FMI 2.0 has no clocks, and
 /// the model schedules the same samples as time events. Its value reference lies outside the
 /// variable table: a clock has no value in the value array.
+#[derive(Clone, Copy)]
 pub struct SampleClock {
     pub vr: ValueReference,
     pub name: &'static str,
@@ -88,7 +89,13 @@ impl ModelInfo {
 /// `update_outputs` computes everything that follows from time, inputs, states and discrete
 /// states into the value array, except the state derivatives, which `update_derivatives`
 /// computes on demand.
-pub trait Model: Send {
+pub trait Model: Sized + Send + 'static {
+    /// The model's facts: identity, variable table, interfaces, experiment.
+    const INFO: &'static ModelInfo;
+
+    /// A new instance's model, holding every start value.
+    fn new() -> Self;
+
     /// Called once after instantiation: which master drives this model.
     fn configure(&mut self, _drive: Drive) {}
 
@@ -99,7 +106,6 @@ pub trait Model: Send {
         None
     }
 
-    fn info(&self) -> &'static ModelInfo;
     fn values(&self) -> &[f64];
     fn values_mut(&mut self) -> &mut [f64];
 

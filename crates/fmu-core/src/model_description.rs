@@ -1,19 +1,18 @@
 //! modelDescription.xml, generated from a model's variable table (serde + quick-xml). The GUID
-//! is a hash of the description's own content, so it changes exactly when the interface does.
+//! is the model's `Token`, a hash of the facts this text is made from.
 //!
 //! This is the FMI 2.0 description, and what the FMI 3.0 one (`crate::fmi3::description`)
 //! shares with it: the root element's frame (`Document`, `Header`, `Shared`: units, log
 //! categories, default experiment), the leading interface attributes, the variable attributes,
-//! which variables ModelStructure lists (`listed`), the dependency lists, number text and the
-//! content hash.
+//! which variables ModelStructure lists (`listed`), the dependency lists and number text.
 
 use crate::logger::CATEGORIES;
 use crate::model::ModelInfo;
 use crate::variables::{self, Causality, Dependencies, Initial, Type, ValueReference, Variability, Variable};
 use serde::Serialize;
-use std::sync::OnceLock;
+use crate::token::Token;
 
-pub const GENERATION_TOOL: &str = concat!("aero-fmu ", env!("CARGO_PKG_VERSION"));
+pub const GENERATION_TOOL: &str = concat!("fmu-core ", env!("CARGO_PKG_VERSION"));
 
 /// The root element of either FMI version: the attributes (`header`), the version's own two
 /// interface elements, what both versions write alike (`shared`), and the version's own
@@ -501,43 +500,12 @@ pub(crate) fn xml_document(md: &impl Serialize) -> String {
     format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n")
 }
 
-/// FNV-1a, 128-bit: a stable content hash without another dependency.
-fn fnv1a_128(bytes: &[u8]) -> u128 {
-    const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
-    const PRIME: u128 = 0x0000000001000000000000000000013B;
-    bytes.iter().fold(OFFSET, |h, &b| (h ^ b as u128).wrapping_mul(PRIME))
-}
-
-/// The content hash of a description (rendered with an empty GUID or token) in the GUID's
-/// braces format; FMI 2.0's `guid` and FMI 3.0's `instantiationToken` are both made this way.
-pub(crate) fn content_hash(text: &str) -> String {
-    let hex = format!("{:032x}", fnv1a_128(text.as_bytes()));
-    format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
-}
-
-/// One string per registered model, computed on first use and kept for the process.
-pub(crate) type PerModel = [OnceLock<String>; crate::models::ALL.len()];
-
-pub(crate) const fn per_model() -> PerModel {
-    [const { OnceLock::new() }; crate::models::ALL.len()]
-}
-
-/// The slot of `info` in `cache`, filled by `make` the first time.
-pub(crate) fn cached(cache: &'static PerModel, info: &ModelInfo, make: impl FnOnce() -> String) -> &'static str {
-    let slot = crate::models::ALL
-        .iter()
-        .position(|m| core::ptr::eq(*m, info))
-        .expect("model is registered");
-    cache[slot].get_or_init(make)
-}
-
-/// The model's GUID, computed once per process.
-pub fn guid(info: &ModelInfo) -> &'static str {
-    static CACHE: PerModel = per_model();
-    cached(&CACHE, info, || content_hash(&render(info, "")))
+/// The model's FMI 2.0 GUID (`Token::of`, computed from its facts, not from this text).
+pub fn guid(info: &ModelInfo) -> String {
+    Token::of(info, 2).as_str().to_owned()
 }
 
 /// The complete modelDescription.xml of a model.
 pub fn model_description(info: &ModelInfo) -> String {
-    render(info, guid(info))
+    render(info, &guid(info))
 }

@@ -4,7 +4,7 @@
 
 use crate::fmu_state::Snapshot;
 use crate::instance::{Instance, Interface, Outcome, State};
-use crate::model::EventUpdate;
+use crate::model::{EventUpdate, Model};
 use crate::skin::{self, transition};
 use crate::status::Status;
 use crate::variables::{Type, ValueReference};
@@ -34,29 +34,29 @@ pub mod allowed {
     pub const NEVER: u32 = 0;
 }
 
-pub fn setup_experiment(inst: &mut Instance, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Outcome {
+pub fn setup_experiment<M: Model>(inst: &mut Instance<M>, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Outcome {
     const F: &str = "fmi2SetupExperiment";
     inst.check(F, allowed::SETUP)?;
     inst.setup_experiment(F, tolerance, start, stop)
 }
 
-pub fn enter_initialization(inst: &mut Instance) -> Outcome {
+pub fn enter_initialization<M: Model>(inst: &mut Instance<M>) -> Outcome {
     inst.check("fmi2EnterInitializationMode", allowed::SETUP)?;
     inst.state = State::InitializationMode;
     inst.logger.log(Status::Ok, "entered initialization mode");
     Ok(Status::Ok)
 }
 
-pub fn exit_initialization(inst: &mut Instance) -> Outcome {
+pub fn exit_initialization<M: Model>(inst: &mut Instance<M>) -> Outcome {
     skin::exit_initialization(inst, "fmi2ExitInitializationMode", allowed::EXIT_INIT, State::StepComplete, State::EventMode)
 }
 
-pub fn terminate(inst: &mut Instance) -> Outcome {
+pub fn terminate<M: Model>(inst: &mut Instance<M>) -> Outcome {
     skin::terminate(inst, "fmi2Terminate", allowed::TERMINATE)
 }
 
 /// May the instance be freed? (Always, but the check is the table's.)
-pub fn free_instance(inst: &Instance) -> bool {
+pub fn free_instance<M: Model>(inst: &Instance<M>) -> bool {
     inst.check("fmi2FreeInstance", allowed::ANY).is_ok()
 }
 
@@ -65,27 +65,27 @@ crate::skin::checked_calls! {
     set_debug_logging(on: bool, categories: &[&str]) -> Outcome = "fmi2SetDebugLogging", Any, allowed::ANY => set_debug_logging;
 }
 
-pub fn get<T>(inst: &mut Instance, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T) -> Outcome {
+pub fn get<T, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T) -> Outcome {
     inst.check(function, allowed::GET)?;
     inst.get(function, ty, vrs, out, conv)
 }
 
-pub fn set<T: Copy>(inst: &mut Instance, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
+pub fn set<T: Copy, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
     inst.check(function, allowed::SET)?;
     inst.set(function, ty, vrs, values, conv)
 }
 
-pub fn save_state(inst: &mut Instance, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {
+pub fn save_state<M: Model>(inst: &mut Instance<M>, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {
     inst.check("fmi2GetFMUstate", allowed::ANY)?;
     inst.save_state(into)
 }
 
-pub fn restore_state(inst: &mut Instance, function: &str, snap: &Snapshot) -> Outcome {
+pub fn restore_state<M: Model>(inst: &mut Instance<M>, function: &str, snap: &Snapshot) -> Outcome {
     inst.check(function, allowed::ANY)?;
     inst.restore_state(function, snap)
 }
 
-pub fn directional_derivative(inst: &mut Instance, unknowns: &[ValueReference], knowns: &[ValueReference], dv_known: &[f64], out: &mut [f64]) -> Outcome {
+pub fn directional_derivative<M: Model>(inst: &mut Instance<M>, unknowns: &[ValueReference], knowns: &[ValueReference], dv_known: &[f64], out: &mut [f64]) -> Outcome {
     const F: &str = "fmi2GetDirectionalDerivative";
     inst.check(F, allowed::DIRECTIONAL)?;
     inst.directional_derivative(F, unknowns, knowns, dv_known, out)
@@ -94,7 +94,7 @@ pub fn directional_derivative(inst: &mut Instance, unknowns: &[ValueReference], 
 // ---------------------------------------------------------------------------------------------
 // Co-Simulation
 
-pub fn do_step(inst: &mut Instance, t: f64, h: f64) -> Outcome {
+pub fn do_step<M: Model>(inst: &mut Instance<M>, t: f64, h: f64) -> Outcome {
     const F: &str = "fmi2DoStep";
     inst.check_for(F, Interface::CoSimulation, allowed::DO_STEP)?;
     let r = inst.do_step(F, t, h);
@@ -104,13 +104,13 @@ pub fn do_step(inst: &mut Instance, t: f64, h: f64) -> Outcome {
     r
 }
 
-pub fn cancel_step(inst: &Instance) -> Outcome {
+pub fn cancel_step<M: Model>(inst: &Instance<M>) -> Outcome {
     inst.check("fmi2CancelStep", allowed::NEVER)?;
     Ok(Status::Ok)
 }
 
 /// fmi2GetRealStatus
-pub fn real_status(inst: &Instance, kind: i32) -> Result<f64, Status> {
+pub fn real_status<M: Model>(inst: &Instance<M>, kind: i32) -> Result<f64, Status> {
     const F: &str = "fmi2GetRealStatus";
     inst.check_for(F, Interface::CoSimulation, allowed::STATUS)?;
     if kind == crate::status::LAST_SUCCESSFUL_TIME {
@@ -121,7 +121,7 @@ pub fn real_status(inst: &Instance, kind: i32) -> Result<f64, Status> {
 }
 
 /// fmi2GetBooleanStatus: the slave never asks to end the simulation.
-pub fn boolean_status(inst: &Instance, kind: i32) -> Result<bool, Status> {
+pub fn boolean_status<M: Model>(inst: &Instance<M>, kind: i32) -> Result<bool, Status> {
     const F: &str = "fmi2GetBooleanStatus";
     inst.check_for(F, Interface::CoSimulation, allowed::STATUS)?;
     if kind == crate::status::TERMINATED {
@@ -132,7 +132,7 @@ pub fn boolean_status(inst: &Instance, kind: i32) -> Result<bool, Status> {
 }
 
 /// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus: nothing asynchronous happens.
-pub fn other_status(inst: &Instance, function: &str, kind: i32) -> Status {
+pub fn other_status<M: Model>(inst: &Instance<M>, function: &str, kind: i32) -> Status {
     if let Err(s) = inst.check_for(function, Interface::CoSimulation, allowed::STATUS) {
         return s;
     }
@@ -143,7 +143,7 @@ pub fn other_status(inst: &Instance, function: &str, kind: i32) -> Status {
 // ---------------------------------------------------------------------------------------------
 // Model Exchange
 
-pub fn enter_event_mode(inst: &mut Instance) -> Outcome {
+pub fn enter_event_mode<M: Model>(inst: &mut Instance<M>) -> Outcome {
     transition(inst, "fmi2EnterEventMode", Interface::ModelExchange, allowed::ENTER_EVENT, Some(State::EventMode))?;
     inst.entered_event_mode();
     Ok(Status::Ok)
@@ -167,7 +167,7 @@ crate::skin::checked_calls! {
 /// importer that swallows the error (fmpy's CVode callbacks print it and go on) then fails at
 /// its next call instead of integrating with derivatives that were never computed. A time
 /// that is not a number is only a refused argument.
-pub fn set_time(inst: &mut Instance, t: f64) -> Outcome {
+pub fn set_time<M: Model>(inst: &mut Instance<M>, t: f64) -> Outcome {
     const F: &str = "fmi2SetTime";
     inst.check_for(F, Interface::ModelExchange, allowed::SET_TIME)?;
     let r = inst.set_time(F, t);
@@ -177,11 +177,11 @@ pub fn set_time(inst: &mut Instance, t: f64) -> Outcome {
     r
 }
 
-pub fn enter_continuous_time_mode(inst: &mut Instance) -> Outcome {
+pub fn enter_continuous_time_mode<M: Model>(inst: &mut Instance<M>) -> Outcome {
     transition(inst, "fmi2EnterContinuousTimeMode", Interface::ModelExchange, allowed::EVENT, Some(State::ContinuousTimeMode))
 }
 
-pub fn completed_integrator_step(inst: &mut Instance) -> Outcome {
+pub fn completed_integrator_step<M: Model>(inst: &mut Instance<M>) -> Outcome {
     transition(inst, "fmi2CompletedIntegratorStep", Interface::ModelExchange, allowed::CONTINUOUS, None)?;
     inst.completed_integrator_step();
     Ok(Status::Ok)

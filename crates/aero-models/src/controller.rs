@@ -12,9 +12,9 @@
 //! branches the model evaluates; `Controller::column` states the choices at the quantizer's
 //! jumps, the projection's bounds and per mode, controller.html documents them.
 
-use crate::model::{DefaultExperiment, Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
-use crate::models::helicopter::{regressor_jacobian, regressors, regressors_at};
-use crate::variables::{Causality, Variable};
+use fmu_core::model::{DefaultExperiment, Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
+use crate::helicopter::{regressor_jacobian, regressors, regressors_at};
+use fmu_core::variables::{Causality, Variable};
 use core::f64::consts::PI;
 
 pub const PITCH: u32 = 0;
@@ -208,7 +208,6 @@ pub static INFO: ModelInfo = ModelInfo {
     // The paper's experiment: 50 s, the 1 ms communication step of its simulation.
     experiment: DefaultExperiment { start_time: 0.0, stop_time: 50.0, step_size: 1e-3 },
     reference: Some("<em>Adaptive Backstepping Control of a 2-DOF Helicopter System with Uniform Quantized Inputs</em>"),
-    new: || crate::models::AnyModel::Controller(Controller::new()),
 };
 
 /// Uniform quantizer, eq. (8): levels u_{k,i} = u_{k,0} + i·l for i ≥ 1 and 0 inside the dead
@@ -583,9 +582,12 @@ impl Controller {
 }
 
 impl Model for Controller {
-    fn info(&self) -> &'static ModelInfo {
-        &INFO
+    const INFO: &'static ModelInfo = &INFO;
+
+    fn new() -> Self {
+        Controller::new()
     }
+
     fn values(&self) -> &[f64] {
         &self.v
     }

@@ -7,9 +7,9 @@
 use crate::fmu_state::Snapshot;
 use crate::handle::Tagged;
 use crate::logger::Logger;
-use crate::model::{Drive, EventUpdate, Model, ModelInfo, SampleClock};
-use crate::models::AnyModel;
+use crate::model::{Drive, EventUpdate, Model, SampleClock};
 use crate::status::Status;
+use crate::token::Token;
 use crate::variables::{Access, SetPhase, Type, ValueReference};
 
 /// The states an instance can be in. Which functions each allows, and the transitions between
@@ -81,15 +81,14 @@ impl State {
 }
 
 #[repr(C)]
-pub struct Instance {
+pub struct Instance<M: Model> {
     tag: u64,
-    pub info: &'static ModelInfo,
     /// Set once by the skin that created the instance.
     pub version: Version,
     pub interface: Interface,
     /// FMI 3.0 Co-Simulation with eventModeUsed: samples at the clock's ticks in Event Mode.
     pub event_mode: bool,
-    model: AnyModel,
+    model: M,
     /// `Access::of` each variable, indexed by value reference.
     access: Box<[Access]>,
     /// Read and written by the skins' state machines only.
@@ -174,19 +173,27 @@ impl TimeFloor {
 }
 
 // SAFETY: #[repr(C)] with the u64 tag first.
-unsafe impl Tagged for Instance {
-    const TAG: u64 = 0x4145_524F_464D_5532; // "AEROFMU2"
+unsafe impl<M: Model> Tagged for Instance<M> {
+    /// One tag per model, so that the exports can tell the model of a handle from its first
+    /// word and dispatch to the code compiled for it.
+    const TAG: u64 = crate::handle::tag_for("fmu-core instance", M::INFO.model_identifier);
 }
 
-impl Instance {
-    pub fn new(info: &'static ModelInfo, interface: Interface, logger: Logger, logging_on: bool) -> Self {
+impl<M: Model> Instance<M> {
+    /// The FMI 2.0 GUID, which also names the model in its FMU states.
+    pub const GUID: &'static str = Self::TOKENS[0].as_str();
+    /// The FMI 3.0 instantiationToken.
+    pub const INSTANTIATION_TOKEN: &'static str = Self::TOKENS[1].as_str();
+    const TOKENS: &'static [Token; 2] = &[Token::of(M::INFO, 2), Token::of(M::INFO, 3)];
+
+    pub fn new(interface: Interface, logger: Logger, logging_on: bool) -> Self {
+        let info = M::INFO;
         let inst = Instance {
             tag: Self::TAG,
-            info,
             version: Version::Fmi2,
             interface,
             event_mode: false,
-            model: Self::fresh_model(info, interface, false),
+            model: Self::fresh_model(interface, false),
             access: info.variables.iter().map(Access::of).collect(),
             state: State::Instantiated,
             time: 0.0,
@@ -203,8 +210,8 @@ impl Instance {
         inst
     }
 
-    fn fresh_model(info: &'static ModelInfo, interface: Interface, event_mode: bool) -> AnyModel {
-        let mut model = (info.new)();
+    fn fresh_model(interface: Interface, event_mode: bool) -> M {
+        let mut model = M::new();
         model.configure(match (interface, event_mode) {
             (Interface::ModelExchange, _) => Drive::ModelExchange,
             (Interface::CoSimulation, false) => Drive::CoSimulation,
@@ -216,13 +223,13 @@ impl Instance {
     /// FMI 3.0 Co-Simulation with eventModeUsed, set once after instantiation.
     pub fn use_event_mode(&mut self) {
         self.event_mode = true;
-        self.model = Self::fresh_model(self.info, self.interface, true);
+        self.model = Self::fresh_model(self.interface, true);
     }
 
     /// Event mode of Co-Simulation: the next tick of the sample clock, which a step may reach
     /// but not pass.
     fn next_tick(&self) -> Option<(f64, f64)> {
-        let clock = self.info.clock.as_ref().filter(|_| self.event_mode)?;
+        let clock = M::INFO.clock.as_ref().filter(|_| self.event_mode)?;
         let period = self.model.values()[clock.period as usize];
         Some((self.model.schedule()?.next(period), period))
     }
@@ -281,7 +288,7 @@ impl Instance {
 
     #[cold]
     fn wrong_reference(&self, function: &str, vr: ValueReference, ty: Type) -> Status {
-        match self.info.variable(vr) {
+        match M::INFO.variable(vr) {
             Some(v) => self.fail(function, Status::Error, &format!("value reference {vr} ({}) is not of type {ty:?}", v.name)),
             None => self.fail(function, Status::Error, &format!("unknown value reference {vr}")),
         }
@@ -356,7 +363,7 @@ impl Instance {
 
     #[cold]
     fn not_finite(&self, function: &str, vr: ValueReference, x: f64) -> Status {
-        let name = self.info.variables[vr as usize].name;
+        let name = M::INFO.variables[vr as usize].name;
         self.fail(function, Status::Error, &format!("{name} is not finite ({x}) for the current inputs and parameters"))
     }
 
@@ -397,7 +404,7 @@ impl Instance {
         if !access.meets(Access::readable(ty)) {
             return self.wrong_reference(function, vr, ty);
         }
-        let v = &self.info.variables[vr as usize];
+        let v = &M::INFO.variables[vr as usize];
         let message = if !access.settable(self.set_phase()) {
             format!("{} ({:?}, {:?}) cannot be set in state {:?}", v.name, v.causality, v.variability, self.state)
         } else {
@@ -507,7 +514,7 @@ impl Instance {
         let mut logger = std::mem::replace(&mut self.logger, Logger::new(None, std::ptr::null_mut(), "", false));
         logger.set_all(self.logging_on);
         let (version, event_mode) = (self.version, self.event_mode);
-        *self = Instance::new(self.info, self.interface, logger, self.logging_on);
+        *self = Instance::new(self.interface, logger, self.logging_on);
         self.version = version;
         if event_mode {
             self.use_event_mode();
@@ -533,7 +540,7 @@ impl Instance {
     pub fn save_state(&mut self, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {
         // Everything computed, so that the snapshot's values are complete and consistent.
         self.refresh_derivatives();
-        let guid = crate::model_description::guid(self.info);
+        let guid = Self::GUID;
         let mut fresh = None;
         let snap = match into {
             Some(s) => s,
@@ -574,7 +581,7 @@ impl Instance {
 
     /// Does `snap` fit this instance's model?
     pub fn check_state(&self, function: &str, snap: &Snapshot) -> Result<(), Status> {
-        let guid = crate::model_description::guid(self.info);
+        let guid = Self::GUID;
         if snap.guid != guid {
             return Err(self.fail(function, Status::Error, &format!("the FMU state belongs to another model ({})", snap.guid)));
         }
@@ -595,7 +602,7 @@ impl Instance {
         if let Err(msg) = self.model.check_hidden(&snap.hidden) {
             return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {msg}")));
         }
-        for (v, x) in self.info.variables.iter().zip(&snap.values) {
+        for (v, x) in M::INFO.variables.iter().zip(&snap.values) {
             if v.ty == Type::Boolean && *x != 0.0 && *x != 1.0 {
                 return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {} = {x} is not a Boolean", v.name)));
             }
@@ -604,7 +611,7 @@ impl Instance {
     }
 
     pub fn guid(&self) -> &'static str {
-        crate::model_description::guid(self.info)
+        Self::GUID
     }
 
     // -----------------------------------------------------------------------------------------
@@ -671,12 +678,12 @@ impl Instance {
     }
 
     pub fn set_continuous_states(&mut self, function: &str, x: &[f64]) -> Outcome {
-        self.check_length(function, "nx", x.len(), self.info.states.len())?;
+        self.check_length(function, "nx", x.len(), M::INFO.states.len())?;
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return Err(self.fail(function, Status::Error, &format!("x[{i}] = {} is not finite", x[i])));
         }
         let values = self.model.values_mut();
-        for (&vr, &v) in self.info.states.iter().zip(x) {
+        for (&vr, &v) in M::INFO.states.iter().zip(x) {
             values[vr as usize] = v;
         }
         self.mark_stale();
@@ -693,8 +700,8 @@ impl Instance {
     }
 
     pub fn get_derivatives(&mut self, function: &str, out: &mut [f64]) -> Outcome {
-        self.check_length(function, "nx", out.len(), self.info.derivatives.len())?;
-        self.read(self.info.derivatives, out);
+        self.check_length(function, "nx", out.len(), M::INFO.derivatives.len())?;
+        self.read(M::INFO.derivatives, out);
         if let Some(i) = out.iter().position(|v| !v.is_finite()) {
             return Err(self.fail(function, Status::Discard, &format!("derivative {i} is not finite at t = {}", self.time)));
         }
@@ -702,20 +709,20 @@ impl Instance {
     }
 
     pub fn get_continuous_states(&mut self, function: &str, out: &mut [f64]) -> Outcome {
-        self.check_length(function, "nx", out.len(), self.info.states.len())?;
-        self.read(self.info.states, out);
+        self.check_length(function, "nx", out.len(), M::INFO.states.len())?;
+        self.read(M::INFO.states, out);
         Ok(Status::Ok)
     }
 
     pub fn get_event_indicators(&mut self, function: &str, out: &mut [f64]) -> Outcome {
-        self.check_length(function, "ni", out.len(), self.info.event_indicators)?;
+        self.check_length(function, "ni", out.len(), M::INFO.event_indicators)?;
         self.refresh();
         self.model.event_indicators(self.time, out);
         Ok(Status::Ok)
     }
 
     pub fn get_nominals(&mut self, function: &str, out: &mut [f64]) -> Outcome {
-        self.check_length(function, "nx", out.len(), self.info.states.len())?;
+        self.check_length(function, "nx", out.len(), M::INFO.states.len())?;
         self.refresh();
         self.model.nominals(out);
         Ok(Status::Ok)
@@ -736,7 +743,7 @@ impl Instance {
 
     /// J · seed, or Jᵀ · seed when `transposed`, from `Model::partial`.
     fn derivative_product(&mut self, function: &str, unknowns: &[ValueReference], knowns: &[ValueReference], seed: &[f64], out: &mut [f64], transposed: bool) -> Outcome {
-        if !self.info.directional_derivatives {
+        if !M::INFO.directional_derivatives {
             return Err(self.fail(function, Status::Error, "not provided: providesDirectionalDerivative is false"));
         }
         if let Some(i) = seed.iter().position(|v| !v.is_finite()) {
@@ -766,7 +773,7 @@ impl Instance {
     /// The direct dependencies of an output or a state derivative on inputs and states, as
     /// ModelStructure declares them, and whether it depends on time directly.
     pub fn dependencies(&self, function: &str, vr: ValueReference) -> Result<(&'static [ValueReference], bool), Status> {
-        let Some(v) = self.info.variable(vr) else {
+        let Some(v) = M::INFO.variable(vr) else {
             return Err(self.fail(function, Status::Error, &format!("unknown value reference {vr}")));
         };
         match v.dependencies {
@@ -780,9 +787,9 @@ impl Instance {
 
     /// The model's sample clock if `vr` is it.
     pub fn clock(&self, function: &str, vr: ValueReference) -> Result<&'static crate::model::SampleClock, Status> {
-        match &self.info.clock {
+        match &M::INFO.clock {
             Some(c) if c.vr == vr => Ok(c),
-            _ => Err(self.fail(function, Status::Error, &format!("unknown value reference {vr}: {} has no clock of that reference", self.info.model_identifier))),
+            _ => Err(self.fail(function, Status::Error, &format!("unknown value reference {vr}: {} has no clock of that reference", M::INFO.model_identifier))),
         }
     }
 
@@ -800,7 +807,7 @@ impl Instance {
     /// Why the clock cannot be activated now, if it cannot.
     fn activation(&self, clock: &SampleClock) -> Result<(), String> {
         let period = self.model.values()[clock.period as usize];
-        let name = self.info.variables[clock.period as usize].name;
+        let name = M::INFO.variables[clock.period as usize].name;
         let Some(schedule) = self.model.schedule() else {
             return Err(format!("{name} = {period}: the clock {} does not tick in this run (fmi3GetIntervalDecimal returns fmi3Discard), so it cannot be activated", clock.name));
         };
@@ -825,7 +832,7 @@ impl Instance {
         let interval = self.model.values()[clock.period as usize];
         if !(interval > 0.0) {
             return Err(self.fail(function, Status::Discard, &format!(
-                "{} = {interval}: the clock {} does not tick (continuous mode)", self.info.variables[clock.period as usize].name, clock.name)));
+                "{} = {interval}: the clock {} does not tick (continuous mode)", M::INFO.variables[clock.period as usize].name, clock.name)));
         }
         let changed = self.interval_reported != Some(interval.to_bits());
         self.interval_reported = Some(interval.to_bits());
@@ -842,10 +849,10 @@ impl Instance {
     }
 
     pub fn number_of_states(&self) -> usize {
-        self.info.states.len()
+        M::INFO.states.len()
     }
 
     pub fn number_of_event_indicators(&self) -> usize {
-        self.info.event_indicators
+        M::INFO.event_indicators
     }
 }

@@ -16,8 +16,8 @@
 //! The voltage path u = sat(u_cmd) is memoryless and follows u_cmd at once in every mode (the
 //! controller's q(u) is already held between its samples; see daq.html).
 
-use crate::model::{DefaultExperiment, Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
-use crate::variables::Variable;
+use fmu_core::model::{DefaultExperiment, Drive, EventUpdate, Model, ModelInfo, SampleClock, SampleSchedule, StepFailure};
+use fmu_core::variables::Variable;
 use core::f64::consts::TAU;
 
 pub const PITCH: u32 = 0;
@@ -112,7 +112,6 @@ pub static INFO: ModelInfo = ModelInfo {
     // The paper's experiment: 50 s, the 1 ms communication step of its simulation.
     experiment: DefaultExperiment { start_time: 0.0, stop_time: 50.0, step_size: 1e-3 },
     reference: Some("<em>Adaptive Backstepping Control of a 2-DOF Helicopter System with Uniform Quantized Inputs</em>"),
-    new: || crate::models::AnyModel::Daq(Daq::new()),
 };
 
 /// xoshiro256** (Blackman and Vigna, 2018), seeded by splitmix64 as its authors recommend: a
@@ -364,9 +363,12 @@ fn from_halves(h: &[f64]) -> Rng {
 }
 
 impl Model for Daq {
-    fn info(&self) -> &'static ModelInfo {
-        &INFO
+    const INFO: &'static ModelInfo = &INFO;
+
+    fn new() -> Self {
+        Daq::new()
     }
+
     fn values(&self) -> &[f64] {
         &self.v
     }

@@ -13,10 +13,12 @@
 //! cannot be.
 #![allow(clippy::missing_safety_doc)]
 #![allow(clippy::too_many_arguments)]
+// The functions have the standard's names; the export macro calls them with the model's type.
+#![allow(non_snake_case)]
 
-use super::description::instantiation_token;
 use super::machine::{self, allowed};
 use crate::instance::{Instance, Interface, Version};
+use crate::model::Model;
 use crate::logger::{Callback, LogMessageFn, Logger};
 use crate::skin::{self, arrays, code, instance, null_argument, outcome, panic_caught, slice, slice_mut, text, with};
 use crate::status::Status;
@@ -31,6 +33,14 @@ pub type IntermediateUpdateFn = unsafe extern "C" fn(InstanceEnvironment, f64, b
 pub type ClockUpdateFn = unsafe extern "C" fn(InstanceEnvironment);
 pub type PreemptionFn = unsafe extern "C" fn();
 
+/// The C types of the signatures, for `export_fmus!`.
+pub mod abi {
+    pub use super::{ClockUpdateFn, Component, FmuState, InstanceEnvironment, IntermediateUpdateFn, PreemptionFn};
+    pub use crate::logger::LogMessageFn;
+    pub use crate::variables::ValueReference;
+    pub use std::ffi::{c_char, c_int};
+}
+
 /// `fmi3IntervalQualifier`
 pub const INTERVAL_UNCHANGED: c_int = 1;
 pub const INTERVAL_CHANGED: c_int = 2;
@@ -39,8 +49,8 @@ pub const DEPENDENT: c_int = 5;
 
 /// Run `f` on the FMI 3.0 instance behind `c`, with panics caught; an fmi3Error leaves the
 /// instance in Terminated (`machine::settle`).
-unsafe fn run(c: Component, function: &'static str, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
-    with(unsafe { instance(c, Version::Fmi3) }, function, |inst| {
+unsafe fn run<M: Model>(c: Component, function: &'static str, f: impl FnOnce(&mut Instance<M>) -> c_int) -> c_int {
+    with(unsafe { instance::<M>(c, Version::Fmi3) }, function, |inst| {
         let status = f(inst);
         if status == code(Status::Error) {
             machine::settle(inst, Status::Error);
@@ -50,7 +60,7 @@ unsafe fn run(c: Component, function: &'static str, f: impl FnOnce(&mut Instance
 }
 
 /// `nValues` must equal `nValueReferences`: every variable is a scalar.
-fn scalars(inst: &Instance, function: &str, n: usize, n_values: usize) -> Result<(), c_int> {
+fn scalars<M: Model>(inst: &Instance<M>, function: &str, n: usize, n_values: usize) -> Result<(), c_int> {
     if n != n_values {
         return Err(code(inst.fail(function, Status::Error, &format!("nValues = {n_values}, but the {n} value references are all scalars"))));
     }
@@ -58,7 +68,7 @@ fn scalars(inst: &Instance, function: &str, n: usize, n_values: usize) -> Result
 }
 
 /// Write `value` through an output pointer, or refuse a NULL one.
-unsafe fn put<T>(inst: &Instance, function: &str, what: &str, p: *mut T, value: T) -> Result<(), c_int> {
+unsafe fn put<T, M: Model>(inst: &Instance<M>, function: &str, what: &str, p: *mut T, value: T) -> Result<(), c_int> {
     if p.is_null() {
         return Err(null_argument(inst, function, what));
     }
@@ -69,15 +79,13 @@ unsafe fn put<T>(inst: &Instance, function: &str, what: &str, p: *mut T, value: 
 // ---------------------------------------------------------------------------------------------
 // Inquire version number, logging
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi3GetVersion() -> *const c_char {
+pub fn fmi3GetVersion() -> *const c_char {
     c"3.0".as_ptr()
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetDebugLogging(c: Component, logging_on: bool, n: usize, categories: *const *const c_char) -> c_int {
+pub unsafe fn fmi3SetDebugLogging<M: Model>(c: Component, logging_on: bool, n: usize, categories: *const *const c_char) -> c_int {
     const F: &str = "fmi3SetDebugLogging";
-    unsafe { run(c, F, |inst| skin::debug_logging(inst, F, logging_on, n, categories, machine::set_debug_logging)) }
+    unsafe { run::<M>(c, F, |inst| skin::debug_logging(inst, F, logging_on, n, categories, machine::set_debug_logging)) }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -85,13 +93,14 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(c: Component, logging_on: bool, n: 
 
 /// fmi3InstantiateModelExchange, fmi3InstantiateCoSimulation; `refusal` for what the
 /// interface itself refuses.
-unsafe fn instantiate(function: &'static str, name: *const c_char, token: *const c_char, logging_on: bool, env: InstanceEnvironment, log: Option<LogMessageFn>, interface: Interface, refusal: Option<String>, event_mode: bool) -> Component {
-    let how = skin::Creation { function, version: Version::Fmi3, token_name: "instantiationToken", token_of: instantiation_token, interface: Ok(interface), refusal, event_mode };
-    unsafe { skin::instantiate(how, name, token, |name| Logger::new(log.map(Callback::Fmi3), env, name, logging_on), logging_on) }
+unsafe fn instantiate(models: &[skin::Entry], function: &'static str, name: *const c_char, token: *const c_char, logging_on: bool, env: InstanceEnvironment, log: Option<LogMessageFn>, interface: Interface, refusal: Option<String>, event_mode: bool) -> Component {
+    let how = skin::Creation { function, version: Version::Fmi3, token_name: "instantiationToken", interface: Ok(interface), refusal, event_mode };
+    unsafe { skin::instantiate(how, models, name, token, |name| Logger::new(log.map(Callback::Fmi3), env, name, logging_on), logging_on) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+/// fmi3InstantiateModelExchange, over the models the library exports.
+pub unsafe fn fmi3InstantiateModelExchange(
+    models: &[skin::Entry],
     instance_name: *const c_char,
     instantiation_token: *const c_char,
     _resource_path: *const c_char,
@@ -100,11 +109,12 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     instance_environment: InstanceEnvironment,
     log_message: Option<LogMessageFn>,
 ) -> Component {
-    unsafe { instantiate("fmi3InstantiateModelExchange", instance_name, instantiation_token, logging_on, instance_environment, log_message, Interface::ModelExchange, None, false) }
+    unsafe { instantiate(models, "fmi3InstantiateModelExchange", instance_name, instantiation_token, logging_on, instance_environment, log_message, Interface::ModelExchange, None, false) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
+/// fmi3InstantiateCoSimulation, over the models the library exports.
+pub unsafe fn fmi3InstantiateCoSimulation(
+    models: &[skin::Entry],
     instance_name: *const c_char,
     instantiation_token: *const c_char,
     _resource_path: *const c_char,
@@ -125,12 +135,11 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     } else {
         None
     };
-    unsafe { instantiate("fmi3InstantiateCoSimulation", instance_name, instantiation_token, logging_on, instance_environment, log_message, Interface::CoSimulation, refusal, event_mode_used) }
+    unsafe { instantiate(models, "fmi3InstantiateCoSimulation", instance_name, instantiation_token, logging_on, instance_environment, log_message, Interface::CoSimulation, refusal, event_mode_used) }
 }
 
 /// Scheduled Execution is not declared: NULL, with the reason logged.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
+pub unsafe fn fmi3InstantiateScheduledExecution(
     instance_name: *const c_char,
     _instantiation_token: *const c_char,
     _resource_path: *const c_char,
@@ -153,49 +162,43 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     std::ptr::null_mut()
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3FreeInstance(c: Component) {
-    unsafe { skin::free_instance(c, Version::Fmi3, machine::free_instance) }
+pub unsafe fn fmi3FreeInstance<M: Model>(c: Component) {
+    unsafe { skin::free_instance::<M>(c, Version::Fmi3, machine::free_instance) }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Initialization, events, termination, reset
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EnterInitializationMode(c: Component, tolerance_defined: bool, tolerance: f64, start_time: f64, stop_time_defined: bool, stop_time: f64) -> c_int {
+pub unsafe fn fmi3EnterInitializationMode<M: Model>(c: Component, tolerance_defined: bool, tolerance: f64, start_time: f64, stop_time_defined: bool, stop_time: f64) -> c_int {
     unsafe {
-        run(c, "fmi3EnterInitializationMode", |inst| {
+        run::<M>(c, "fmi3EnterInitializationMode", |inst| {
             outcome(machine::enter_initialization(inst, tolerance_defined.then_some(tolerance), start_time, stop_time_defined.then_some(stop_time)))
         })
     }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3ExitInitializationMode(c: Component) -> c_int {
-    unsafe { run(c, "fmi3ExitInitializationMode", |inst| outcome(machine::exit_initialization(inst))) }
+pub unsafe fn fmi3ExitInitializationMode<M: Model>(c: Component) -> c_int {
+    unsafe { run::<M>(c, "fmi3ExitInitializationMode", |inst| outcome(machine::exit_initialization(inst))) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EnterEventMode(c: Component) -> c_int {
-    unsafe { run(c, "fmi3EnterEventMode", |inst| outcome(machine::enter_event_mode(inst))) }
+pub unsafe fn fmi3EnterEventMode<M: Model>(c: Component) -> c_int {
+    unsafe { run::<M>(c, "fmi3EnterEventMode", |inst| outcome(machine::enter_event_mode(inst))) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3Terminate(c: Component) -> c_int {
-    unsafe { run(c, "fmi3Terminate", |inst| outcome(machine::terminate(inst))) }
+pub unsafe fn fmi3Terminate<M: Model>(c: Component) -> c_int {
+    unsafe { run::<M>(c, "fmi3Terminate", |inst| outcome(machine::terminate(inst))) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3Reset(c: Component) -> c_int {
-    unsafe { run(c, "fmi3Reset", |inst| outcome(machine::reset(inst))) }
+pub unsafe fn fmi3Reset<M: Model>(c: Component) -> c_int {
+    unsafe { run::<M>(c, "fmi3Reset", |inst| outcome(machine::reset(inst))) }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Getting and setting variable values
 
-unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, out: *mut T, n_values: usize, conv: impl Fn(f64) -> T + Copy) -> c_int {
+unsafe fn get_values<M: Model, T>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, out: *mut T, n_values: usize, conv: impl Fn(f64) -> T + Copy) -> c_int {
     unsafe {
-        run(c, function, |inst| {
+        run::<M>(c, function, |inst| {
             if let Err(s) = scalars(inst, function, n, n_values) {
                 return s;
             }
@@ -207,9 +210,9 @@ unsafe fn get_values<T>(c: Component, function: &'static str, ty: Type, vr: *con
     }
 }
 
-unsafe fn set_values<T: Copy>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, values: *const T, n_values: usize, conv: impl Fn(T) -> f64) -> c_int {
+unsafe fn set_values<M: Model, T: Copy>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, values: *const T, n_values: usize, conv: impl Fn(T) -> f64) -> c_int {
     unsafe {
-        run(c, function, |inst| {
+        run::<M>(c, function, |inst| {
             if let Err(s) = scalars(inst, function, n, n_values) {
                 return s;
             }
@@ -221,37 +224,32 @@ unsafe fn set_values<T: Copy>(c: Component, function: &'static str, ty: Type, vr
     }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetFloat64(c: Component, vr: *const ValueReference, n: usize, values: *mut f64, n_values: usize) -> c_int {
-    unsafe { get_values(c, "fmi3GetFloat64", Type::Real, vr, n, values, n_values, |x| x) }
+pub unsafe fn fmi3GetFloat64<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *mut f64, n_values: usize) -> c_int {
+    unsafe { get_values::<M, _>(c, "fmi3GetFloat64", Type::Real, vr, n, values, n_values, |x| x) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetFloat64(c: Component, vr: *const ValueReference, n: usize, values: *const f64, n_values: usize) -> c_int {
-    unsafe { set_values(c, "fmi3SetFloat64", Type::Real, vr, n, values, n_values, |x| x) }
+pub unsafe fn fmi3SetFloat64<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *const f64, n_values: usize) -> c_int {
+    unsafe { set_values::<M, _>(c, "fmi3SetFloat64", Type::Real, vr, n, values, n_values, |x| x) }
 }
 
 /// fmi3Boolean is C's `bool`, one byte; read as a byte, so that no value is undefined.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetBoolean(c: Component, vr: *const ValueReference, n: usize, values: *mut bool, n_values: usize) -> c_int {
-    unsafe { get_values(c, "fmi3GetBoolean", Type::Boolean, vr, n, values, n_values, |x| x != 0.0) }
+pub unsafe fn fmi3GetBoolean<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *mut bool, n_values: usize) -> c_int {
+    unsafe { get_values::<M, _>(c, "fmi3GetBoolean", Type::Boolean, vr, n, values, n_values, |x| x != 0.0) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetBoolean(c: Component, vr: *const ValueReference, n: usize, values: *const u8, n_values: usize) -> c_int {
-    unsafe { set_values(c, "fmi3SetBoolean", Type::Boolean, vr, n, values, n_values, |x| if x != 0 { 1.0 } else { 0.0 }) }
+pub unsafe fn fmi3SetBoolean<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *const u8, n_values: usize) -> c_int {
+    unsafe { set_values::<M, _>(c, "fmi3SetBoolean", Type::Boolean, vr, n, values, n_values, |x| if x != 0 { 1.0 } else { 0.0 }) }
 }
 
 /// The types the models have no variables of: every value reference is unknown.
-unsafe fn untyped(c: Component, function: &'static str, vr: *const ValueReference, n: usize, getter: bool) -> c_int {
-    unsafe { run(c, function, |inst| skin::no_variables_of_type(inst, function, vr, n, machine::check_typed(inst, function, getter))) }
+unsafe fn untyped<M: Model>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, getter: bool) -> c_int {
+    unsafe { run::<M>(c, function, |inst| skin::no_variables_of_type(inst, function, vr, n, machine::check_typed(inst, function, getter))) }
 }
 
 macro_rules! untyped {
     ($($name:ident($($arg:ident: $ty:ty),*) $getter:literal;)*) => {$(
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $name(c: Component, vr: *const ValueReference, n: usize, $($arg: $ty),*) -> c_int {
-            unsafe { untyped(c, stringify!($name), vr, n, $getter) }
+        pub unsafe fn $name<M: Model>(c: Component, vr: *const ValueReference, n: usize, $($arg: $ty),*) -> c_int {
+            unsafe { untyped::<M>(c, stringify!($name), vr, n, $getter) }
         }
     )*};
 }
@@ -285,9 +283,9 @@ untyped! {
 // Clocks
 
 /// Each clock reference of `vr` in turn, `f(inst, i, vr[i])`.
-unsafe fn each_clock(c: Component, function: &'static str, vr: *const ValueReference, n: usize, mut f: impl FnMut(&mut Instance, usize, ValueReference) -> Result<(), c_int>) -> c_int {
+unsafe fn each_clock<M: Model>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, mut f: impl FnMut(&mut Instance<M>, usize, ValueReference) -> Result<(), c_int>) -> c_int {
     unsafe {
-        run(c, function, |inst| {
+        run::<M>(c, function, |inst| {
             // The state first, so that no call escapes it by passing no clocks.
             if let Err(s) = machine::clock_gate(inst, function) {
                 return code(s);
@@ -304,14 +302,14 @@ unsafe fn each_clock(c: Component, function: &'static str, vr: *const ValueRefer
 }
 
 /// The element `i` of an array of `n` elements given by the importer, or NULL refused.
-unsafe fn element<'a, T>(inst: &Instance, function: &str, what: &str, p: *mut T, n: usize, i: usize) -> Result<&'a mut T, c_int> {
+unsafe fn element<'a, T, M: Model>(inst: &Instance<M>, function: &str, what: &str, p: *mut T, n: usize, i: usize) -> Result<&'a mut T, c_int> {
     match unsafe { slice_mut(p, n) } {
         Some(a) => Ok(&mut a[i]),
         None => Err(null_argument(inst, function, what)),
     }
 }
 
-unsafe fn read<T: Copy>(inst: &Instance, function: &str, what: &str, p: *const T, n: usize, i: usize) -> Result<T, c_int> {
+unsafe fn read<T: Copy, M: Model>(inst: &Instance<M>, function: &str, what: &str, p: *const T, n: usize, i: usize) -> Result<T, c_int> {
     match unsafe { slice(p, n) } {
         Some(a) => Ok(a[i]),
         None => Err(null_argument(inst, function, what)),
@@ -319,9 +317,9 @@ unsafe fn read<T: Copy>(inst: &Instance, function: &str, what: &str, p: *const T
 }
 
 /// A clock function with one output per clock: `out[i] = get(inst, vr[i])`.
-unsafe fn clock_out<T>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, what: &str, out: *mut T, get: impl Fn(&mut Instance, ValueReference) -> Result<T, Status>) -> c_int {
+unsafe fn clock_out<M: Model, T>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, what: &str, out: *mut T, get: impl Fn(&mut Instance<M>, ValueReference) -> Result<T, Status>) -> c_int {
     unsafe {
-        each_clock(c, function, vr, n, |inst, i, vr| {
+        each_clock::<M>(c, function, vr, n, |inst, i, vr| {
             let value = get(inst, vr).map_err(code)?;
             *element(inst, function, what, out, n, i)? = value;
             Ok(())
@@ -330,9 +328,9 @@ unsafe fn clock_out<T>(c: Component, function: &'static str, vr: *const ValueRef
 }
 
 /// A clock function with one input per clock: `set(inst, vr[i], input[i])`.
-unsafe fn clock_in<T: Copy>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, what: &str, input: *const T, set: impl Fn(&mut Instance, ValueReference, T) -> Result<Status, Status>) -> c_int {
+unsafe fn clock_in<M: Model, T: Copy>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, what: &str, input: *const T, set: impl Fn(&mut Instance<M>, ValueReference, T) -> Result<Status, Status>) -> c_int {
     unsafe {
-        each_clock(c, function, vr, n, |inst, i, vr| {
+        each_clock::<M>(c, function, vr, n, |inst, i, vr| {
             let value = read(inst, function, what, input, n, i)?;
             set(inst, vr, value).map(|_| ()).map_err(code)
         })
@@ -340,9 +338,9 @@ unsafe fn clock_in<T: Copy>(c: Component, function: &'static str, vr: *const Val
 }
 
 /// A clock function with a fraction per clock: `set(inst, vr[i], counters[i] / resolutions[i])`.
-unsafe fn clock_fraction(c: Component, function: &'static str, vr: *const ValueReference, n: usize, counters: *const u64, resolutions: *const u64, set: impl Fn(&mut Instance, ValueReference, f64) -> Result<Status, Status>) -> c_int {
+unsafe fn clock_fraction<M: Model>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, counters: *const u64, resolutions: *const u64, set: impl Fn(&mut Instance<M>, ValueReference, f64) -> Result<Status, Status>) -> c_int {
     unsafe {
-        each_clock(c, function, vr, n, |inst, i, vr| {
+        each_clock::<M>(c, function, vr, n, |inst, i, vr| {
             let counter = read(inst, function, "counters", counters, n, i)?;
             let resolution = read(inst, function, "resolutions", resolutions, n, i)?;
             if resolution == 0 {
@@ -353,21 +351,18 @@ unsafe fn clock_fraction(c: Component, function: &'static str, vr: *const ValueR
     }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetClock(c: Component, vr: *const ValueReference, n: usize, values: *mut bool) -> c_int {
-    unsafe { clock_out(c, "fmi3GetClock", vr, n, "values", values, machine::get_clock) }
+pub unsafe fn fmi3GetClock<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *mut bool) -> c_int {
+    unsafe { clock_out::<M, _>(c, "fmi3GetClock", vr, n, "values", values, machine::get_clock) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetClock(c: Component, vr: *const ValueReference, n: usize, values: *const u8) -> c_int {
-    unsafe { clock_in(c, "fmi3SetClock", vr, n, "values", values, |inst, vr, x| machine::set_clock(inst, vr, x != 0)) }
+pub unsafe fn fmi3SetClock<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *const u8) -> c_int {
+    unsafe { clock_in::<M, _>(c, "fmi3SetClock", vr, n, "values", values, |inst, vr, x| machine::set_clock(inst, vr, x != 0)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: Component, vr: *const ValueReference, n: usize, intervals: *mut f64, qualifiers: *mut c_int) -> c_int {
+pub unsafe fn fmi3GetIntervalDecimal<M: Model>(c: Component, vr: *const ValueReference, n: usize, intervals: *mut f64, qualifiers: *mut c_int) -> c_int {
     const F: &str = "fmi3GetIntervalDecimal";
     unsafe {
-        each_clock(c, F, vr, n, |inst, i, vr| {
+        each_clock::<M>(c, F, vr, n, |inst, i, vr| {
             let (interval, changed) = machine::get_interval(inst, F, vr).map_err(code)?;
             *element(inst, F, "intervals", intervals, n, i)? = interval;
             *element(inst, F, "qualifiers", qualifiers, n, i)? = if changed { INTERVAL_CHANGED } else { INTERVAL_UNCHANGED };
@@ -377,11 +372,10 @@ pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: Component, vr: *const ValueRe
 }
 
 /// The interval is a Float64 parameter, not a fraction: the clock declares no resolution.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetIntervalFraction(c: Component, vr: *const ValueReference, n: usize, _counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut c_int) -> c_int {
+pub unsafe fn fmi3GetIntervalFraction<M: Model>(c: Component, vr: *const ValueReference, n: usize, _counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut c_int) -> c_int {
     const F: &str = "fmi3GetIntervalFraction";
     unsafe {
-        each_clock(c, F, vr, n, |inst, _, vr| {
+        each_clock::<M>(c, F, vr, n, |inst, _, vr| {
             inst.check(F, allowed::GET_INTERVAL).map_err(code)?;
             inst.clock(F, vr).map_err(code)?;
             Err(code(machine::not_provided(inst, F, "the clock declares no resolution: its interval is the Float64 parameter sample_period (fmi3GetIntervalDecimal)")))
@@ -389,87 +383,75 @@ pub unsafe extern "C" fn fmi3GetIntervalFraction(c: Component, vr: *const ValueR
     }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetShiftDecimal(c: Component, vr: *const ValueReference, n: usize, shifts: *mut f64) -> c_int {
-    unsafe { clock_out(c, "fmi3GetShiftDecimal", vr, n, "shifts", shifts, |inst, vr| machine::get_shift(inst, "fmi3GetShiftDecimal", vr)) }
+pub unsafe fn fmi3GetShiftDecimal<M: Model>(c: Component, vr: *const ValueReference, n: usize, shifts: *mut f64) -> c_int {
+    unsafe { clock_out::<M, _>(c, "fmi3GetShiftDecimal", vr, n, "shifts", shifts, |inst, vr| machine::get_shift(inst, "fmi3GetShiftDecimal", vr)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetShiftFraction(c: Component, vr: *const ValueReference, n: usize, counters: *mut u64, resolutions: *mut u64) -> c_int {
+pub unsafe fn fmi3GetShiftFraction<M: Model>(c: Component, vr: *const ValueReference, n: usize, counters: *mut u64, resolutions: *mut u64) -> c_int {
     const F: &str = "fmi3GetShiftFraction";
     // The shift 0 is exactly 0/1.
-    let r = unsafe { clock_out(c, F, vr, n, "counters", counters, |inst, vr| machine::get_shift(inst, F, vr).map(|_| 0)) };
+    let r = unsafe { clock_out::<M, _>(c, F, vr, n, "counters", counters, |inst, vr| machine::get_shift(inst, F, vr).map(|_| 0)) };
     if r != code(Status::Ok) {
         return r;
     }
-    unsafe { clock_out(c, F, vr, n, "resolutions", resolutions, |inst, vr| machine::get_shift(inst, F, vr).map(|_| 1)) }
+    unsafe { clock_out::<M, _>(c, F, vr, n, "resolutions", resolutions, |inst, vr| machine::get_shift(inst, F, vr).map(|_| 1)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: Component, vr: *const ValueReference, n: usize, intervals: *const f64) -> c_int {
+pub unsafe fn fmi3SetIntervalDecimal<M: Model>(c: Component, vr: *const ValueReference, n: usize, intervals: *const f64) -> c_int {
     const F: &str = "fmi3SetIntervalDecimal";
-    unsafe { clock_in(c, F, vr, n, "intervals", intervals, |inst, vr, x| machine::set_interval(inst, F, vr, x)) }
+    unsafe { clock_in::<M, _>(c, F, vr, n, "intervals", intervals, |inst, vr, x| machine::set_interval(inst, F, vr, x)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetIntervalFraction(c: Component, vr: *const ValueReference, n: usize, counters: *const u64, resolutions: *const u64) -> c_int {
+pub unsafe fn fmi3SetIntervalFraction<M: Model>(c: Component, vr: *const ValueReference, n: usize, counters: *const u64, resolutions: *const u64) -> c_int {
     const F: &str = "fmi3SetIntervalFraction";
-    unsafe { clock_fraction(c, F, vr, n, counters, resolutions, |inst, vr, x| machine::set_interval(inst, F, vr, x)) }
+    unsafe { clock_fraction::<M>(c, F, vr, n, counters, resolutions, |inst, vr, x| machine::set_interval(inst, F, vr, x)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetShiftDecimal(c: Component, vr: *const ValueReference, n: usize, shifts: *const f64) -> c_int {
+pub unsafe fn fmi3SetShiftDecimal<M: Model>(c: Component, vr: *const ValueReference, n: usize, shifts: *const f64) -> c_int {
     const F: &str = "fmi3SetShiftDecimal";
-    unsafe { clock_in(c, F, vr, n, "shifts", shifts, |inst, vr, x| machine::set_shift(inst, F, vr, x)) }
+    unsafe { clock_in::<M, _>(c, F, vr, n, "shifts", shifts, |inst, vr, x| machine::set_shift(inst, F, vr, x)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetShiftFraction(c: Component, vr: *const ValueReference, n: usize, counters: *const u64, resolutions: *const u64) -> c_int {
+pub unsafe fn fmi3SetShiftFraction<M: Model>(c: Component, vr: *const ValueReference, n: usize, counters: *const u64, resolutions: *const u64) -> c_int {
     const F: &str = "fmi3SetShiftFraction";
-    unsafe { clock_fraction(c, F, vr, n, counters, resolutions, |inst, vr, x| machine::set_shift(inst, F, vr, x)) }
+    unsafe { clock_fraction::<M>(c, F, vr, n, counters, resolutions, |inst, vr, x| machine::set_shift(inst, F, vr, x)) }
 }
 
 /// Functions of capabilities or interfaces the FMUs do not declare.
-unsafe fn not_provided(c: Component, function: &'static str, what: &'static str) -> c_int {
-    unsafe { run(c, function, |inst| code(machine::not_provided(inst, function, what))) }
+unsafe fn not_provided<M: Model>(c: Component, function: &'static str, what: &'static str) -> c_int {
+    unsafe { run::<M>(c, function, |inst| code(machine::not_provided(inst, function, what))) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: Component) -> c_int {
-    unsafe { not_provided(c, "fmi3EvaluateDiscreteStates", "providesEvaluateDiscreteStates is false") }
+pub unsafe fn fmi3EvaluateDiscreteStates<M: Model>(c: Component) -> c_int {
+    unsafe { not_provided::<M>(c, "fmi3EvaluateDiscreteStates", "providesEvaluateDiscreteStates is false") }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3ActivateModelPartition(c: Component, _clock_reference: ValueReference, _activation_time: f64) -> c_int {
-    unsafe { not_provided(c, "fmi3ActivateModelPartition", "Scheduled Execution is not declared") }
+pub unsafe fn fmi3ActivateModelPartition<M: Model>(c: Component, _clock_reference: ValueReference, _activation_time: f64) -> c_int {
+    unsafe { not_provided::<M>(c, "fmi3ActivateModelPartition", "Scheduled Execution is not declared") }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: Component) -> c_int {
-    unsafe { not_provided(c, "fmi3EnterConfigurationMode", "the FMU has no structural parameters") }
+pub unsafe fn fmi3EnterConfigurationMode<M: Model>(c: Component) -> c_int {
+    unsafe { not_provided::<M>(c, "fmi3EnterConfigurationMode", "the FMU has no structural parameters") }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: Component) -> c_int {
-    unsafe { not_provided(c, "fmi3ExitConfigurationMode", "the FMU has no structural parameters (Configuration Mode is never entered)") }
+pub unsafe fn fmi3ExitConfigurationMode<M: Model>(c: Component) -> c_int {
+    unsafe { not_provided::<M>(c, "fmi3ExitConfigurationMode", "the FMU has no structural parameters (Configuration Mode is never entered)") }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Variable dependencies
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(c: Component, vr: ValueReference, n_dependencies: *mut usize) -> c_int {
+pub unsafe fn fmi3GetNumberOfVariableDependencies<M: Model>(c: Component, vr: ValueReference, n_dependencies: *mut usize) -> c_int {
     const F: &str = "fmi3GetNumberOfVariableDependencies";
     unsafe {
-        run(c, F, |inst| match machine::dependencies(inst, F, vr) {
+        run::<M>(c, F, |inst| match machine::dependencies(inst, F, vr) {
             Ok(list) => put(inst, F, "nDependencies", n_dependencies, list.len()).map_or_else(|s| s, |_| code(Status::Ok)),
             Err(s) => code(s),
         })
     }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetVariableDependencies(
+pub unsafe fn fmi3GetVariableDependencies<M: Model>(
     c: Component,
     dependent: ValueReference,
     element_indices_of_dependent: *mut usize,
@@ -480,7 +462,7 @@ pub unsafe extern "C" fn fmi3GetVariableDependencies(
 ) -> c_int {
     const F: &str = "fmi3GetVariableDependencies";
     unsafe {
-        run(c, F, |inst| {
+        run::<M>(c, F, |inst| {
             let list = match machine::dependencies(inst, F, dependent) {
                 Ok(l) => l,
                 Err(s) => return code(s),
@@ -506,40 +488,34 @@ pub unsafe extern "C" fn fmi3GetVariableDependencies(
 // ---------------------------------------------------------------------------------------------
 // FMU state
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetFMUState(c: Component, state: *mut FmuState) -> c_int {
+pub unsafe fn fmi3GetFMUState<M: Model>(c: Component, state: *mut FmuState) -> c_int {
     const F: &str = "fmi3GetFMUState";
-    unsafe { run(c, F, |inst| skin::get_fmu_state(inst, F, state, machine::save_state)) }
+    unsafe { run::<M>(c, F, |inst| skin::get_fmu_state(inst, F, state, machine::save_state)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetFMUState(c: Component, state: FmuState) -> c_int {
+pub unsafe fn fmi3SetFMUState<M: Model>(c: Component, state: FmuState) -> c_int {
     const F: &str = "fmi3SetFMUState";
-    unsafe { run(c, F, |inst| skin::set_fmu_state(inst, F, state, |inst, snap| machine::restore_state(inst, F, snap))) }
+    unsafe { run::<M>(c, F, |inst| skin::set_fmu_state(inst, F, state, |inst, snap| machine::restore_state(inst, F, snap))) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3FreeFMUState(c: Component, state: *mut FmuState) -> c_int {
+pub unsafe fn fmi3FreeFMUState<M: Model>(c: Component, state: *mut FmuState) -> c_int {
     const F: &str = "fmi3FreeFMUState";
-    unsafe { run(c, F, |inst| skin::free_fmu_state(inst, F, state)) }
+    unsafe { run::<M>(c, F, |inst| skin::free_fmu_state(inst, F, state)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SerializedFMUStateSize(c: Component, state: FmuState, size: *mut usize) -> c_int {
+pub unsafe fn fmi3SerializedFMUStateSize<M: Model>(c: Component, state: FmuState, size: *mut usize) -> c_int {
     const F: &str = "fmi3SerializedFMUStateSize";
-    unsafe { run(c, F, |inst| skin::serialized_size(inst, F, state, size)) }
+    unsafe { run::<M>(c, F, |inst| skin::serialized_size(inst, F, state, size)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SerializeFMUState(c: Component, state: FmuState, serialized_state: *mut u8, size: usize) -> c_int {
+pub unsafe fn fmi3SerializeFMUState<M: Model>(c: Component, state: FmuState, serialized_state: *mut u8, size: usize) -> c_int {
     const F: &str = "fmi3SerializeFMUState";
-    unsafe { run(c, F, |inst| skin::serialize(inst, F, state, serialized_state, size)) }
+    unsafe { run::<M>(c, F, |inst| skin::serialize(inst, F, state, serialized_state, size)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3DeserializeFMUState(c: Component, serialized_state: *const u8, size: usize, state: *mut FmuState) -> c_int {
+pub unsafe fn fmi3DeserializeFMUState<M: Model>(c: Component, serialized_state: *const u8, size: usize, state: *mut FmuState) -> c_int {
     const F: &str = "fmi3DeserializeFMUState";
-    unsafe { run(c, F, |inst| skin::deserialize(inst, F, serialized_state, size, state)) }
+    unsafe { run::<M>(c, F, |inst| skin::deserialize(inst, F, serialized_state, size, state)) }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -548,7 +524,7 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(c: Component, serialized_state:
 /// What the directional and the adjoint derivative share: the arrays as slices, with `nSeed`
 /// and `nSensitivity` checked against the sizes `product` takes (`seed_rows` entries of the
 /// seed are unknowns for the adjoint, knowns for the directional derivative).
-unsafe fn derivative(
+unsafe fn derivative<M: Model>(
     c: Component,
     function: &'static str,
     unknowns: *const ValueReference,
@@ -562,7 +538,7 @@ unsafe fn derivative(
     adjoint: bool,
 ) -> c_int {
     unsafe {
-        run(c, function, |inst| {
+        run::<M>(c, function, |inst| {
             let (seed_len, out_len) = if adjoint { (n_unknowns, n_knowns) } else { (n_knowns, n_unknowns) };
             if n_seed != seed_len || n_sensitivity != out_len {
                 return code(inst.fail(function, Status::Error, &format!(
@@ -577,8 +553,7 @@ unsafe fn derivative(
     }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+pub unsafe fn fmi3GetDirectionalDerivative<M: Model>(
     c: Component,
     unknowns: *const ValueReference,
     n_unknowns: usize,
@@ -589,11 +564,10 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     sensitivity: *mut f64,
     n_sensitivity: usize,
 ) -> c_int {
-    unsafe { derivative(c, "fmi3GetDirectionalDerivative", unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity, false) }
+    unsafe { derivative::<M>(c, "fmi3GetDirectionalDerivative", unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity, false) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetAdjointDerivative(
+pub unsafe fn fmi3GetAdjointDerivative<M: Model>(
     c: Component,
     unknowns: *const ValueReference,
     n_unknowns: usize,
@@ -604,14 +578,13 @@ pub unsafe extern "C" fn fmi3GetAdjointDerivative(
     sensitivity: *mut f64,
     n_sensitivity: usize,
 ) -> c_int {
-    unsafe { derivative(c, "fmi3GetAdjointDerivative", unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity, true) }
+    unsafe { derivative::<M>(c, "fmi3GetAdjointDerivative", unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity, true) }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Model Exchange
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
+pub unsafe fn fmi3UpdateDiscreteStates<M: Model>(
     c: Component,
     discrete_states_need_update: *mut bool,
     terminate_simulation: *mut bool,
@@ -622,7 +595,7 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
 ) -> c_int {
     const F: &str = "fmi3UpdateDiscreteStates";
     unsafe {
-        run(c, F, |inst| {
+        run::<M>(c, F, |inst| {
             let outputs = [discrete_states_need_update, terminate_simulation, nominals_of_continuous_states_changed, values_of_continuous_states_changed, next_event_time_defined];
             if outputs.iter().any(|p| p.is_null()) || next_event_time.is_null() {
                 return null_argument(inst, F, "an output argument");
@@ -647,16 +620,14 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
     }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: Component) -> c_int {
-    unsafe { run(c, "fmi3EnterContinuousTimeMode", |inst| outcome(machine::enter_continuous_time_mode(inst))) }
+pub unsafe fn fmi3EnterContinuousTimeMode<M: Model>(c: Component) -> c_int {
+    unsafe { run::<M>(c, "fmi3EnterContinuousTimeMode", |inst| outcome(machine::enter_continuous_time_mode(inst))) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: Component, _no_set_fmu_state_prior: bool, enter_event_mode: *mut bool, terminate_simulation: *mut bool) -> c_int {
+pub unsafe fn fmi3CompletedIntegratorStep<M: Model>(c: Component, _no_set_fmu_state_prior: bool, enter_event_mode: *mut bool, terminate_simulation: *mut bool) -> c_int {
     const F: &str = "fmi3CompletedIntegratorStep";
     unsafe {
-        run(c, F, |inst| {
+        run::<M>(c, F, |inst| {
             if enter_event_mode.is_null() || terminate_simulation.is_null() {
                 return null_argument(inst, F, "enterEventMode or terminateSimulation");
             }
@@ -671,81 +642,70 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: Component, _no_set_fmu_s
     }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetTime(c: Component, time: f64) -> c_int {
-    unsafe { run(c, "fmi3SetTime", |inst| outcome(machine::set_time(inst, time))) }
+pub unsafe fn fmi3SetTime<M: Model>(c: Component, time: f64) -> c_int {
+    unsafe { run::<M>(c, "fmi3SetTime", |inst| outcome(machine::set_time(inst, time))) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3SetContinuousStates(c: Component, x: *const f64, nx: usize) -> c_int {
+pub unsafe fn fmi3SetContinuousStates<M: Model>(c: Component, x: *const f64, nx: usize) -> c_int {
     const F: &str = "fmi3SetContinuousStates";
     unsafe {
-        run(c, F, |inst| match slice(x, nx) {
+        run::<M>(c, F, |inst| match slice(x, nx) {
             Some(x) => outcome(machine::set_continuous_states(inst, x)),
             None => null_argument(inst, F, "continuousStates"),
         })
     }
 }
 
-unsafe fn fill(c: Component, function: &'static str, p: *mut f64, n: usize, f: fn(&mut Instance, &mut [f64]) -> Result<Status, Status>) -> c_int {
-    unsafe { run(c, function, |inst| skin::fill(inst, function, p, n, f)) }
+unsafe fn fill<M: Model>(c: Component, function: &'static str, p: *mut f64, n: usize, f: fn(&mut Instance<M>, &mut [f64]) -> Result<Status, Status>) -> c_int {
+    unsafe { run::<M>(c, function, |inst| skin::fill(inst, function, p, n, f)) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: Component, derivatives: *mut f64, nx: usize) -> c_int {
-    unsafe { fill(c, "fmi3GetContinuousStateDerivatives", derivatives, nx, machine::get_derivatives) }
+pub unsafe fn fmi3GetContinuousStateDerivatives<M: Model>(c: Component, derivatives: *mut f64, nx: usize) -> c_int {
+    unsafe { fill::<M>(c, "fmi3GetContinuousStateDerivatives", derivatives, nx, machine::get_derivatives) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetEventIndicators(c: Component, event_indicators: *mut f64, ni: usize) -> c_int {
-    unsafe { fill(c, "fmi3GetEventIndicators", event_indicators, ni, machine::get_event_indicators) }
+pub unsafe fn fmi3GetEventIndicators<M: Model>(c: Component, event_indicators: *mut f64, ni: usize) -> c_int {
+    unsafe { fill::<M>(c, "fmi3GetEventIndicators", event_indicators, ni, machine::get_event_indicators) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetContinuousStates(c: Component, x: *mut f64, nx: usize) -> c_int {
-    unsafe { fill(c, "fmi3GetContinuousStates", x, nx, machine::get_continuous_states) }
+pub unsafe fn fmi3GetContinuousStates<M: Model>(c: Component, x: *mut f64, nx: usize) -> c_int {
+    unsafe { fill::<M>(c, "fmi3GetContinuousStates", x, nx, machine::get_continuous_states) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: Component, nominals: *mut f64, nx: usize) -> c_int {
-    unsafe { fill(c, "fmi3GetNominalsOfContinuousStates", nominals, nx, machine::get_nominals) }
+pub unsafe fn fmi3GetNominalsOfContinuousStates<M: Model>(c: Component, nominals: *mut f64, nx: usize) -> c_int {
+    unsafe { fill::<M>(c, "fmi3GetNominalsOfContinuousStates", nominals, nx, machine::get_nominals) }
 }
 
 /// fmi3GetNumberOfEventIndicators, fmi3GetNumberOfContinuousStates.
-unsafe fn number(c: Component, function: &'static str, out: *mut usize, f: fn(&Instance) -> Result<usize, Status>) -> c_int {
+unsafe fn number<M: Model>(c: Component, function: &'static str, out: *mut usize, f: fn(&Instance<M>) -> Result<usize, Status>) -> c_int {
     unsafe {
-        run(c, function, |inst| match f(inst) {
+        run::<M>(c, function, |inst| match f(inst) {
             Ok(n) => put(inst, function, "the count", out, n).map_or_else(|s| s, |_| code(Status::Ok)),
             Err(s) => code(s),
         })
     }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: Component, n_event_indicators: *mut usize) -> c_int {
-    unsafe { number(c, "fmi3GetNumberOfEventIndicators", n_event_indicators, machine::number_of_event_indicators) }
+pub unsafe fn fmi3GetNumberOfEventIndicators<M: Model>(c: Component, n_event_indicators: *mut usize) -> c_int {
+    unsafe { number::<M>(c, "fmi3GetNumberOfEventIndicators", n_event_indicators, machine::number_of_event_indicators) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: Component, n_continuous_states: *mut usize) -> c_int {
-    unsafe { number(c, "fmi3GetNumberOfContinuousStates", n_continuous_states, machine::number_of_states) }
+pub unsafe fn fmi3GetNumberOfContinuousStates<M: Model>(c: Component, n_continuous_states: *mut usize) -> c_int {
+    unsafe { number::<M>(c, "fmi3GetNumberOfContinuousStates", n_continuous_states, machine::number_of_states) }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Co-Simulation
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3EnterStepMode(c: Component) -> c_int {
-    unsafe { run(c, "fmi3EnterStepMode", |inst| outcome(machine::enter_step_mode(inst))) }
+pub unsafe fn fmi3EnterStepMode<M: Model>(c: Component) -> c_int {
+    unsafe { run::<M>(c, "fmi3EnterStepMode", |inst| outcome(machine::enter_step_mode(inst))) }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3GetOutputDerivatives(c: Component, _vr: *const ValueReference, _n: usize, _orders: *const i32, _values: *mut f64, _n_values: usize) -> c_int {
-    unsafe { not_provided(c, "fmi3GetOutputDerivatives", "maxOutputDerivativeOrder is 0") }
+pub unsafe fn fmi3GetOutputDerivatives<M: Model>(c: Component, _vr: *const ValueReference, _n: usize, _orders: *const i32, _values: *mut f64, _n_values: usize) -> c_int {
+    unsafe { not_provided::<M>(c, "fmi3GetOutputDerivatives", "maxOutputDerivativeOrder is 0") }
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3DoStep(
+pub unsafe fn fmi3DoStep<M: Model>(
     c: Component,
     current_communication_point: f64,
     communication_step_size: f64,
@@ -757,7 +717,7 @@ pub unsafe extern "C" fn fmi3DoStep(
 ) -> c_int {
     const F: &str = "fmi3DoStep";
     unsafe {
-        run(c, F, |inst| {
+        run::<M>(c, F, |inst| {
             if event_handling_needed.is_null() || terminate_simulation.is_null() || early_return.is_null() || last_successful_time.is_null() {
                 return null_argument(inst, F, "an output argument");
             }

@@ -15,6 +15,35 @@ pub unsafe trait Tagged {
     const TAG: u64;
 }
 
+/// A tag for objects of `kind` belonging to `name` (a model identifier): FNV-1a 64 of both,
+/// never 0 (a cleared tag).
+pub const fn tag_for(kind: &str, name: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let (a, b) = (kind.as_bytes(), name.as_bytes());
+    let mut i = 0;
+    while i < a.len() + 1 + b.len() {
+        let byte = if i < a.len() { a[i] } else if i == a.len() { 0 } else { b[i - a.len() - 1] };
+        h = (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        i += 1;
+    }
+    if h == 0 { 1 } else { h }
+}
+
+/// The tag of the object behind `ptr`, or 0 for NULL or a misaligned pointer: what the exports
+/// read once to choose the model a call is for.
+///
+/// # Safety
+/// As `from_handle`: `ptr` is NULL or points to at least 8 readable bytes.
+#[inline(always)]
+pub unsafe fn tag_of(ptr: *mut c_void) -> u64 {
+    let p = ptr as *const u64;
+    if p.is_null() || !p.is_aligned() {
+        return 0;
+    }
+    // SAFETY: per the contract.
+    unsafe { p.read() }
+}
+
 /// Box `object` and hand it out.
 pub fn into_handle<T: Tagged>(object: Box<T>) -> *mut c_void {
     Box::into_raw(object) as *mut c_void

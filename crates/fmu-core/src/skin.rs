@@ -12,7 +12,7 @@ use crate::fmu_state::Snapshot;
 use crate::handle::{free_handle, from_handle, into_handle};
 use crate::instance::{Instance, Interface, Outcome, State, Version};
 use crate::logger::Logger;
-use crate::model::ModelInfo;
+use crate::model::{Model, ModelInfo};
 use crate::variables::ValueReference;
 use crate::status::Status;
 use std::ffi::{CStr, c_char, c_int, c_void};
@@ -21,11 +21,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 pub type Component = *mut c_void;
 
-pub(crate) fn code(s: Status) -> c_int {
+pub fn code(s: Status) -> c_int {
     s as c_int
 }
 
-pub(crate) fn outcome(r: Result<Status, Status>) -> c_int {
+pub fn outcome(r: Result<Status, Status>) -> c_int {
     code(r.unwrap_or_else(|s| s))
 }
 
@@ -37,8 +37,8 @@ pub(crate) fn outcome(r: Result<Status, Status>) -> c_int {
 // Inlined with the refusal out of line: this opens every call on the hot path, where a call
 // of its own (and the formatting code beside it) cost the plant's get and set 5 ns each.
 #[inline]
-pub(crate) unsafe fn instance<'a>(c: Component, version: Version) -> Option<&'a mut Instance> {
-    let inst = unsafe { from_handle::<Instance>(c) }?;
+pub unsafe fn instance<'a, M: Model>(c: Component, version: Version) -> Option<&'a mut Instance<M>> {
+    let inst = unsafe { from_handle::<Instance<M>>(c) }?;
     if inst.version != version {
         wrong_version(inst, version);
         return None;
@@ -48,14 +48,20 @@ pub(crate) unsafe fn instance<'a>(c: Component, version: Version) -> Option<&'a 
 
 #[cold]
 #[inline(never)]
-fn wrong_version(inst: &Instance, version: Version) {
+fn wrong_version<M: Model>(inst: &Instance<M>, version: Version) {
     inst.fail(&format!("fmi{}", version as u8), Status::Error, &format!(
         "an FMI {} function was called with an instance of FMI {}: refused", version as u8, inst.version as u8));
 }
 
+/// What a function returns for NULL or a pointer that is no instance of this library: an
+/// error, with no logger to tell.
+pub fn refused() -> c_int {
+    code(Status::Error)
+}
+
 /// Run `f` on the instance, with panics caught. A NULL or foreign component gives fmi2Error
 /// (there is no logger to tell).
-pub(crate) fn with(inst: Option<&mut Instance>, function: &'static str, f: impl FnOnce(&mut Instance) -> c_int) -> c_int {
+pub fn with<M: Model>(inst: Option<&mut Instance<M>>, function: &'static str, f: impl FnOnce(&mut Instance<M>) -> c_int) -> c_int {
     let Some(inst) = inst else { return code(Status::Error) };
     match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
         Ok(status) => status,
@@ -71,31 +77,26 @@ pub(crate) fn with(inst: Option<&mut Instance>, function: &'static str, f: impl 
 /// is caught, and an instance without a logger cannot report one, so the tests read this count.
 static CAUGHT_PANICS: AtomicU64 = AtomicU64::new(0);
 
-pub(crate) fn panic_caught() {
+pub fn panic_caught() {
     CAUGHT_PANICS.fetch_add(1, Ordering::Relaxed);
 }
 
-/// Test hook (not an FMI function): the number of panics caught at the C boundary. Exported by
-/// debug builds only, which the tests load; the packaged (release) binaries export fmi2* alone.
-#[cfg(debug_assertions)]
-#[unsafe(no_mangle)]
-pub extern "C" fn aero_fmu_caught_panics() -> u64 {
+/// The number of panics caught at the C boundary since the library was loaded (the export
+/// macro's test hook, exported by debug builds).
+pub fn caught_panics() -> u64 {
     CAUGHT_PANICS.load(Ordering::Relaxed)
 }
 
-/// Test hook (not an FMI function), debug builds only like `aero_fmu_caught_panics`: panics
-/// inside the guard every FMI function runs in, so that the tests can see a panic caught,
-/// reported and the instance poisoned, on every platform the library is built for.
-#[cfg(debug_assertions)]
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn aero_fmu_panic_for_test(c: Component) -> c_int {
-    let inst = unsafe { from_handle::<Instance>(c) };
-    with(inst, "aero_fmu_panic_for_test", |_| panic!("deliberate panic of the test hook aero_fmu_panic_for_test"))
+/// The export macro's other test hook: a panic inside the guard every FMI function runs in, so
+/// that the tests can see a panic caught, reported and the instance poisoned.
+pub unsafe fn panic_for_test<M: Model>(c: Component) -> c_int {
+    let inst = unsafe { from_handle::<Instance<M>>(c) };
+    with(inst, "fmu_core_panic_for_test", |_| panic!("deliberate panic of the test hook fmu_core_panic_for_test"))
 }
 
 /// A slice from a C array; `n == 0` needs no pointer.
 #[inline]
-pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() {
@@ -107,7 +108,7 @@ pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 }
 
 #[inline]
-pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() {
@@ -118,11 +119,11 @@ pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]
     }
 }
 
-pub(crate) unsafe fn text<'a>(p: *const c_char) -> Option<&'a str> {
+pub unsafe fn text<'a>(p: *const c_char) -> Option<&'a str> {
     if p.is_null() { None } else { unsafe { CStr::from_ptr(p) }.to_str().ok() }
 }
 
-pub(crate) fn null_argument(inst: &Instance, function: &str, what: &str) -> c_int {
+pub fn null_argument<M: Model>(inst: &Instance<M>, function: &str, what: &str) -> c_int {
     code(inst.fail(function, Status::Error, &format!("{what} is NULL")))
 }
 
@@ -130,7 +131,7 @@ pub(crate) fn null_argument(inst: &Instance, function: &str, what: &str) -> c_in
 /// The value references and the value array of a get or set, both of `n` elements. Inlined:
 /// the two slices came back through memory from a call of its own.
 #[inline(always)]
-pub(crate) unsafe fn arrays<'a, T>(inst: &Instance, function: &str, vr: *const ValueReference, n: usize, values: *mut T) -> Result<(&'a [ValueReference], &'a mut [T]), c_int> {
+pub unsafe fn arrays<'a, T, M: Model>(inst: &Instance<M>, function: &str, vr: *const ValueReference, n: usize, values: *mut T) -> Result<(&'a [ValueReference], &'a mut [T]), c_int> {
     let Some(vrs) = (unsafe { slice(vr, n) }) else { return Err(null_argument(inst, function, "valueReferences")) };
     let Some(values) = (unsafe { slice_mut(values, n) }) else { return Err(null_argument(inst, function, "values")) };
     Ok((vrs, values))
@@ -138,7 +139,7 @@ pub(crate) unsafe fn arrays<'a, T>(inst: &Instance, function: &str, vr: *const V
 
 /// The get and set functions of a type the models have no variables of: any value reference
 /// is unknown, once the state allows the call (`check`).
-pub(crate) unsafe fn no_variables_of_type(inst: &Instance, function: &str, vr: *const ValueReference, n: usize, check: Result<(), Status>) -> c_int {
+pub unsafe fn no_variables_of_type<M: Model>(inst: &Instance<M>, function: &str, vr: *const ValueReference, n: usize, check: Result<(), Status>) -> c_int {
     if let Err(s) = check {
         return code(s);
     }
@@ -150,7 +151,7 @@ pub(crate) unsafe fn no_variables_of_type(inst: &Instance, function: &str, vr: *
 }
 
 /// The Model Exchange functions that fill an array of the instance's size.
-pub(crate) unsafe fn fill(inst: &mut Instance, function: &str, p: *mut f64, n: usize, f: fn(&mut Instance, &mut [f64]) -> Outcome) -> c_int {
+pub unsafe fn fill<M: Model>(inst: &mut Instance<M>, function: &str, p: *mut f64, n: usize, f: fn(&mut Instance<M>, &mut [f64]) -> Outcome) -> c_int {
     match unsafe { slice_mut(p, n) } {
         Some(out) => outcome(f(inst, out)),
         None => null_argument(inst, function, "the array"),
@@ -163,7 +164,7 @@ pub(crate) unsafe fn fill(inst: &mut Instance, function: &str, p: *mut f64, n: u
 pub type FmuState = *mut c_void;
 
 /// fmi2GetFMUstate, fmi3GetFMUState: a new snapshot, or the one `*state` holds refilled.
-pub(crate) unsafe fn get_fmu_state(inst: &mut Instance, function: &str, state: *mut FmuState, save: impl FnOnce(&mut Instance, Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status>) -> c_int {
+pub unsafe fn get_fmu_state<M: Model>(inst: &mut Instance<M>, function: &str, state: *mut FmuState, save: impl FnOnce(&mut Instance<M>, Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status>) -> c_int {
     if state.is_null() {
         return null_argument(inst, function, "FMUState");
     }
@@ -188,7 +189,7 @@ pub(crate) unsafe fn get_fmu_state(inst: &mut Instance, function: &str, state: *
 }
 
 /// The snapshot behind an FMU state handed in by the importer.
-pub(crate) unsafe fn snapshot<'a>(inst: &Instance, function: &str, state: FmuState) -> Result<&'a mut Snapshot, c_int> {
+pub unsafe fn snapshot<'a, M: Model>(inst: &Instance<M>, function: &str, state: FmuState) -> Result<&'a mut Snapshot, c_int> {
     if state.is_null() {
         return Err(null_argument(inst, function, "FMUState"));
     }
@@ -196,14 +197,14 @@ pub(crate) unsafe fn snapshot<'a>(inst: &Instance, function: &str, state: FmuSta
     unsafe { from_handle::<Snapshot>(state) }.ok_or_else(|| code(inst.fail(function, Status::Error, "FMUState is not a state of this FMU")))
 }
 
-pub(crate) unsafe fn set_fmu_state(inst: &mut Instance, function: &str, state: FmuState, restore: impl FnOnce(&mut Instance, &Snapshot) -> Outcome) -> c_int {
+pub unsafe fn set_fmu_state<M: Model>(inst: &mut Instance<M>, function: &str, state: FmuState, restore: impl FnOnce(&mut Instance<M>, &Snapshot) -> Outcome) -> c_int {
     match unsafe { snapshot(inst, function, state) } {
         Ok(snap) => outcome(restore(inst, snap)),
         Err(s) => s,
     }
 }
 
-pub(crate) unsafe fn free_fmu_state(inst: &Instance, function: &str, state: *mut FmuState) -> c_int {
+pub unsafe fn free_fmu_state<M: Model>(inst: &Instance<M>, function: &str, state: *mut FmuState) -> c_int {
     // Freeing nothing is a no-op.
     if state.is_null() || unsafe { (*state).is_null() } {
         return code(Status::Ok);
@@ -220,7 +221,7 @@ pub(crate) unsafe fn free_fmu_state(inst: &Instance, function: &str, state: *mut
     }
 }
 
-pub(crate) unsafe fn serialized_size(inst: &Instance, function: &str, state: FmuState, size: *mut usize) -> c_int {
+pub unsafe fn serialized_size<M: Model>(inst: &Instance<M>, function: &str, state: FmuState, size: *mut usize) -> c_int {
     if size.is_null() {
         return null_argument(inst, function, "size");
     }
@@ -233,7 +234,7 @@ pub(crate) unsafe fn serialized_size(inst: &Instance, function: &str, state: Fmu
     }
 }
 
-pub(crate) unsafe fn serialize(inst: &Instance, function: &str, state: FmuState, bytes: *mut u8, size: usize) -> c_int {
+pub unsafe fn serialize<M: Model>(inst: &Instance<M>, function: &str, state: FmuState, bytes: *mut u8, size: usize) -> c_int {
     let snap = match unsafe { snapshot(inst, function, state) } {
         Ok(s) => s,
         Err(s) => return s,
@@ -247,7 +248,7 @@ pub(crate) unsafe fn serialize(inst: &Instance, function: &str, state: FmuState,
     code(Status::Ok)
 }
 
-pub(crate) unsafe fn deserialize(inst: &Instance, function: &str, bytes: *const u8, size: usize, state: *mut FmuState) -> c_int {
+pub unsafe fn deserialize<M: Model>(inst: &Instance<M>, function: &str, bytes: *const u8, size: usize, state: *mut FmuState) -> c_int {
     if state.is_null() {
         return null_argument(inst, function, "FMUState");
     }
@@ -275,7 +276,7 @@ pub(crate) unsafe fn deserialize(inst: &Instance, function: &str, bytes: *const 
 }
 
 /// fmi2SetDebugLogging, fmi3SetDebugLogging: the category names as text, then `set`.
-pub(crate) unsafe fn debug_logging(inst: &mut Instance, function: &str, on: bool, n: usize, categories: *const *const c_char, set: impl FnOnce(&mut Instance, bool, &[&str]) -> Outcome) -> c_int {
+pub unsafe fn debug_logging<M: Model>(inst: &mut Instance<M>, function: &str, on: bool, n: usize, categories: *const *const c_char, set: impl FnOnce(&mut Instance<M>, bool, &[&str]) -> Outcome) -> c_int {
     let Some(ptrs) = (unsafe { slice(categories, n) }) else { return null_argument(inst, function, "categories") };
     let mut names: [&str; 16] = [""; 16];
     if ptrs.len() > names.len() {
@@ -297,7 +298,7 @@ pub(crate) unsafe fn debug_logging(inst: &mut Instance, function: &str, on: bool
 macro_rules! checked_calls {
     ($($(#[$doc:meta])* $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty = $f:literal, $interface:ident, $mask:expr => $core:ident;)*) => {$(
         $(#[$doc])*
-        pub fn $name(inst: &mut Instance, $($arg: $ty),*) -> $ret {
+        pub fn $name<M: Model>(inst: &mut Instance<M>, $($arg: $ty),*) -> $ret {
             $crate::skin::checked_calls!(@check inst, $f, $interface, $mask);
             inst.$core($f, $($arg),*)
         }
@@ -308,7 +309,7 @@ macro_rules! checked_calls {
 pub(crate) use checked_calls;
 
 /// A state machine's transition of one interface: checked, then `to` (or no change).
-pub(crate) fn transition(inst: &mut Instance, function: &str, interface: Interface, mask: u32, to: Option<State>) -> Outcome {
+pub fn transition<M: Model>(inst: &mut Instance<M>, function: &str, interface: Interface, mask: u32, to: Option<State>) -> Outcome {
     inst.check_for(function, interface, mask)?;
     if let Some(to) = to {
         inst.state = to;
@@ -318,14 +319,14 @@ pub(crate) fn transition(inst: &mut Instance, function: &str, interface: Interfa
 
 /// fmi2FreeInstance, fmi3FreeInstance: an instance of the version's own is freed if the state
 /// machine lets it (`may_free`); NULL, a foreign pointer or the other version's is left alone.
-pub(crate) unsafe fn free_instance(c: Component, version: Version, may_free: fn(&Instance) -> bool) {
+pub unsafe fn free_instance<M: Model>(c: Component, version: Version, may_free: fn(&Instance<M>) -> bool) {
     let freed = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: see from_handle; a freed pointer is refused if it is used again.
         if let Some(inst) = unsafe { instance(c, version) }
             && may_free(inst)
         {
             inst.logger.log(Status::Ok, "instance freed");
-            unsafe { free_handle::<Instance>(c) };
+            unsafe { free_handle::<Instance<M>>(c) };
         }
     }));
     if freed.is_err() {
@@ -334,7 +335,7 @@ pub(crate) unsafe fn free_instance(c: Component, version: Version, may_free: fn(
 }
 
 /// fmi2Terminate, fmi3Terminate.
-pub(crate) fn terminate(inst: &mut Instance, function: &str, mask: u32) -> Outcome {
+pub fn terminate<M: Model>(inst: &mut Instance<M>, function: &str, mask: u32) -> Outcome {
     inst.check(function, mask)?;
     inst.state = State::Terminated;
     inst.logger.log(Status::Ok, &format!("terminated at t = {}", inst.time()));
@@ -343,7 +344,7 @@ pub(crate) fn terminate(inst: &mut Instance, function: &str, mask: u32) -> Outco
 
 /// fmi2ExitInitializationMode, fmi3ExitInitializationMode: to the first state after
 /// initialization, of Co-Simulation or Model Exchange.
-pub(crate) fn exit_initialization(inst: &mut Instance, function: &str, mask: u32, co_simulation: State, model_exchange: State) -> Outcome {
+pub fn exit_initialization<M: Model>(inst: &mut Instance<M>, function: &str, mask: u32, co_simulation: State, model_exchange: State) -> Outcome {
     inst.check(function, mask)?;
     inst.exit_initialization(function)?;
     inst.state = match inst.interface {
@@ -354,12 +355,11 @@ pub(crate) fn exit_initialization(inst: &mut Instance, function: &str, mask: u32
 }
 
 /// What an instantiation needs besides the importer's strings.
-pub(crate) struct Creation {
+pub struct Creation {
     pub function: &'static str,
     pub version: Version,
-    /// The argument's name in the version's header, and how the model's value of it is made.
+    /// The argument's name in the version's header.
     pub token_name: &'static str,
-    pub token_of: fn(&'static ModelInfo) -> &'static str,
     pub interface: Result<Interface, String>,
     /// What the interface itself refuses, checked once the model is known.
     pub refusal: Option<String>,
@@ -367,9 +367,35 @@ pub(crate) struct Creation {
     pub event_mode: bool,
 }
 
-/// fmi2Instantiate, fmi3Instantiate*: a new instance of the model whose token (GUID,
-/// instantiationToken) the importer passes, or NULL with the reason logged.
-pub(crate) unsafe fn instantiate(how: Creation, name: *const c_char, token: *const c_char, logger: impl FnOnce(&str) -> Logger, logging_on: bool) -> Component {
+/// One model a library exports, as `instantiate` sees it: its tokens and how to create it.
+pub struct Entry {
+    pub info: &'static ModelInfo,
+    pub tokens: [&'static str; 2],
+    pub create: fn(&Creation, Interface, Logger, bool) -> Component,
+}
+
+impl Entry {
+    pub const fn of<M: Model>() -> Entry {
+        Entry { info: M::INFO, tokens: [Instance::<M>::GUID, Instance::<M>::INSTANTIATION_TOKEN], create: create::<M> }
+    }
+
+    fn token(&self, version: Version) -> &'static str {
+        self.tokens[(version == Version::Fmi3) as usize]
+    }
+}
+
+fn create<M: Model>(how: &Creation, interface: Interface, logger: Logger, logging_on: bool) -> Component {
+    let mut inst = Box::new(Instance::<M>::new(interface, logger, logging_on));
+    inst.version = how.version;
+    if how.event_mode {
+        inst.use_event_mode();
+    }
+    into_handle(inst)
+}
+
+/// fmi2Instantiate, fmi3Instantiate*: a new instance of the model among `models` whose token
+/// (GUID, instantiationToken) the importer passes, or NULL with the reason logged.
+pub unsafe fn instantiate(how: Creation, models: &[Entry], name: *const c_char, token: *const c_char, logger: impl FnOnce(&str) -> Logger, logging_on: bool) -> Component {
     let result = catch_unwind(AssertUnwindSafe(|| {
         let name = unsafe { text(name) };
         let logger = logger(name.unwrap_or(""));
@@ -381,9 +407,9 @@ pub(crate) unsafe fn instantiate(how: Creation, name: *const c_char, token: *con
             return refuse("instanceName is NULL or empty");
         }
         let Some(given) = (unsafe { text(token) }) else { return refuse(&format!("{} is NULL", how.token_name)) };
-        let Some(info) = crate::models::ALL.iter().copied().find(|m| (how.token_of)(m) == given) else {
+        let Some(entry) = models.iter().find(|m| m.token(how.version) == given) else {
             return refuse(&format!("unknown {} {given}: this binary serves {}", how.token_name,
-                crate::models::ALL.iter().map(|m| format!("{} {}", m.model_identifier, (how.token_of)(m))).collect::<Vec<_>>().join(", ")));
+                models.iter().map(|m| format!("{} {}", m.info.model_identifier, m.token(how.version))).collect::<Vec<_>>().join(", ")));
         };
         let interface = match &how.interface {
             Ok(i) => *i,
@@ -392,12 +418,7 @@ pub(crate) unsafe fn instantiate(how: Creation, name: *const c_char, token: *con
         if let Some(msg) = &how.refusal {
             return refuse(msg);
         }
-        let mut inst = Box::new(Instance::new(info, interface, logger, logging_on));
-        inst.version = how.version;
-        if how.event_mode {
-            inst.use_event_mode();
-        }
-        into_handle(inst)
+        (entry.create)(&how, interface, logger, logging_on)
     }));
     result.unwrap_or_else(|_| {
         panic_caught();

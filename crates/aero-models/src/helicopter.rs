@@ -10,9 +10,9 @@
 //! (the defaults) a step integrates the four states of eq. (1) alone, with exactly the
 //! arithmetic of the ideal plant; with any effect on, all six.
 
-use crate::model::{DefaultExperiment, Model, ModelInfo, StepFailure};
-use crate::solver::{self, Tolerance};
-use crate::variables::Variable;
+use fmu_core::model::{DefaultExperiment, Model, ModelInfo, StepFailure};
+use fmu_core::solver::{self, Tolerance};
+use fmu_core::variables::Variable;
 
 pub const U1: u32 = 0;
 pub const U2: u32 = 1;
@@ -171,7 +171,6 @@ pub static INFO: ModelInfo = ModelInfo {
     // The paper's experiment: 50 s, the 1 ms communication step of its simulation.
     experiment: DefaultExperiment { start_time: 0.0, stop_time: 50.0, step_size: 1e-3 },
     reference: Some("<em>Adaptive Backstepping Control of a 2-DOF Helicopter System with Uniform Quantized Inputs</em>"),
-    new: || crate::models::AnyModel::Helicopter(Helicopter::new()),
 };
 
 /// The plant's coefficients θ1, θ2 (eq. 5) and β (eqs. 6–7), and the hardware-like effects.
@@ -657,9 +656,12 @@ impl Default for Helicopter {
 }
 
 impl Model for Helicopter {
-    fn info(&self) -> &'static ModelInfo {
-        &INFO
+    const INFO: &'static ModelInfo = &INFO;
+
+    fn new() -> Self {
+        Helicopter::new()
     }
+
     fn values(&self) -> &[f64] {
         &self.v
     }

@@ -6,7 +6,7 @@
 //! capability flags.
 
 use crate::model::{ModelInfo, SampleClock};
-use crate::model_description::{self as md, Document, Header, InterfaceBase, PerModel, Shared, VariableAttributes, real_text};
+use crate::model_description::{self as md, Document, Header, InterfaceBase, Shared, VariableAttributes, real_text};
 use crate::variables::{Type, ValueReference, Variable};
 use serde::Serialize;
 
@@ -291,17 +291,14 @@ fn render(info: &ModelInfo, token: &str) -> String {
     md::xml_document(&description)
 }
 
-/// The model's `instantiationToken`: the content hash of its FMI 3.0 description (rendered with
-/// an empty token), in the braces format of the FMI 2.0 GUID, computed once per process.
-/// fmi3Instantiate* refuses any other token.
-pub fn instantiation_token(info: &ModelInfo) -> &'static str {
-    static CACHE: PerModel = md::per_model();
-    md::cached(&CACHE, info, || md::content_hash(&render(info, "")))
+/// The model's `instantiationToken` (`Token::of`); fmi3Instantiate* refuses any other token.
+pub fn instantiation_token(info: &ModelInfo) -> String {
+    crate::token::Token::of(info, 3).as_str().to_owned()
 }
 
 /// The complete FMI 3.0 modelDescription.xml of a model.
 pub fn model_description(info: &ModelInfo) -> String {
-    render(info, instantiation_token(info))
+    render(info, &instantiation_token(info))
 }
 
 #[cfg(test)]

@@ -1,17 +1,11 @@
-//! documentation/index.html of an FMU: the model's notes (equations and the choices made where
-//! the paper is ambiguous) followed by the variable table, both from the library itself.
+//! documentation/index.html of an FMU: the model's own notes (`ModelInfo::documentation`)
+//! followed by the variable table, both from the model's declared facts.
 
-use aero_fmu::fmi3::description::{self as fmi3, TIME};
-use aero_fmu::model::ModelInfo;
-use aero_fmu::model_description::{guid, real_text};
-use aero_fmu::variables::Type;
-
-/// The FMI version of the FMU the page is written for.
-#[derive(Clone, Copy)]
-pub enum Fmi {
-    V2,
-    V3,
-}
+use fmu_core::fmi3::description::{self as fmi3, TIME};
+use fmu_core::model::ModelInfo;
+use fmu_core::model_description::{guid, real_text};
+use fmu_core::variables::Type;
+use crate::Fmi;
 
 /// The paragraph on the FMU's standard: version, interfaces, identity, and for FMI 3.0 the
 /// variables that are not in the table.
@@ -81,7 +75,7 @@ table{{border-collapse:collapse;font-size:90%}}td,th{{border:1px solid #ccc;padd
         id = info.model_identifier,
         desc = escape(info.description),
         standard = standard(info, fmi),
-        tool = aero_fmu::model_description::GENERATION_TOOL,
+        tool = fmu_core::model_description::GENERATION_TOOL,
         notes = info.documentation,
         reference = info.reference.map(|r| format!("\nEquation numbers refer to {r}.")).unwrap_or_default(),
     )

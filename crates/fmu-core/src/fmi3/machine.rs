@@ -18,7 +18,7 @@
 
 use crate::fmu_state::Snapshot;
 use crate::instance::{Instance, Interface, Outcome, State};
-use crate::model::EventUpdate;
+use crate::model::{EventUpdate, Model};
 use crate::skin::{self, transition};
 use crate::status::Status;
 use crate::variables::{Type, ValueReference};
@@ -65,14 +65,14 @@ pub mod allowed {
 
 /// After a function returned `status`: fmi3Error leaves the instance in Terminated (§2.2.4),
 /// except after a caught panic, which left it in `State::Error`.
-pub fn settle(inst: &mut Instance, status: Status) -> Status {
+pub fn settle<M: Model>(inst: &mut Instance<M>, status: Status) -> Status {
     if status == Status::Error && inst.state != State::Error {
         inst.state = State::Terminated;
     }
     status
 }
 
-pub fn enter_initialization(inst: &mut Instance, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Outcome {
+pub fn enter_initialization<M: Model>(inst: &mut Instance<M>, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Outcome {
     const F: &str = "fmi3EnterInitializationMode";
     inst.check(F, allowed::ENTER_INIT)?;
     inst.setup_experiment(F, tolerance, start, stop)?;
@@ -82,12 +82,12 @@ pub fn enter_initialization(inst: &mut Instance, tolerance: Option<f64>, start: 
 }
 
 /// Changes to Event Mode (ME, CS with event mode) or Step Mode (CS without).
-pub fn exit_initialization(inst: &mut Instance) -> Outcome {
+pub fn exit_initialization<M: Model>(inst: &mut Instance<M>) -> Outcome {
     let co_simulation = if inst.event_mode { State::EventMode } else { State::StepComplete };
     skin::exit_initialization(inst, "fmi3ExitInitializationMode", allowed::EXIT_INIT, co_simulation, State::EventMode)
 }
 
-pub fn enter_event_mode(inst: &mut Instance) -> Outcome {
+pub fn enter_event_mode<M: Model>(inst: &mut Instance<M>) -> Outcome {
     const F: &str = "fmi3EnterEventMode";
     inst.check(F, allowed::ENTER_EVENT)?;
     if inst.interface == Interface::CoSimulation && !inst.event_mode {
@@ -100,12 +100,12 @@ pub fn enter_event_mode(inst: &mut Instance) -> Outcome {
     Ok(Status::Ok)
 }
 
-pub fn terminate(inst: &mut Instance) -> Outcome {
+pub fn terminate<M: Model>(inst: &mut Instance<M>) -> Outcome {
     skin::terminate(inst, "fmi3Terminate", allowed::TERMINATE)
 }
 
 /// May the instance be freed? (Always, but the check is the table's.)
-pub fn free_instance(inst: &Instance) -> bool {
+pub fn free_instance<M: Model>(inst: &Instance<M>) -> bool {
     inst.check("fmi3FreeInstance", allowed::ANY).is_ok()
 }
 
@@ -117,9 +117,9 @@ crate::skin::checked_calls! {
 /// fmi3GetFloat64, fmi3GetBoolean. The variables FMI 3.0 declares outside the model's table
 /// (`description`): the independent variable `time` reads the instance's time, an event
 /// indicator variable the model's event indicator.
-pub fn get<T>(inst: &mut Instance, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T + Copy) -> Outcome {
+pub fn get<T, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T + Copy) -> Outcome {
     inst.check(function, allowed::GET)?;
-    let outside = |vr: ValueReference| vr as usize >= inst.info.variables.len();
+    let outside = |vr: ValueReference| vr as usize >= M::INFO.variables.len();
     if ty != Type::Real || !vrs.iter().any(|&vr| outside(vr)) {
         return inst.get(function, ty, vrs, out, conv);
     }
@@ -139,7 +139,7 @@ pub fn get<T>(inst: &mut Instance, function: &str, ty: Type, vrs: &[ValueReferen
     Ok(Status::Ok)
 }
 
-pub fn set<T: Copy>(inst: &mut Instance, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
+pub fn set<T: Copy, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
     inst.check(function, allowed::SET)?;
     if let Some(&time) = vrs.iter().find(|&&vr| vr == super::description::TIME) {
         return Err(inst.fail(function, Status::Error, &format!("value reference {time} is the independent variable time: it cannot be set")));
@@ -148,27 +148,27 @@ pub fn set<T: Copy>(inst: &mut Instance, function: &str, ty: Type, vrs: &[ValueR
 }
 
 /// The other types' getters and setters: the models have no variables of them.
-pub fn check_typed(inst: &Instance, function: &str, getter: bool) -> Result<(), Status> {
+pub fn check_typed<M: Model>(inst: &Instance<M>, function: &str, getter: bool) -> Result<(), Status> {
     inst.check(function, if getter { allowed::GET } else { allowed::SET })
 }
 
-pub fn save_state(inst: &mut Instance, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {
+pub fn save_state<M: Model>(inst: &mut Instance<M>, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {
     inst.check("fmi3GetFMUState", allowed::ANY)?;
     inst.save_state(into)
 }
 
-pub fn restore_state(inst: &mut Instance, function: &str, snap: &Snapshot) -> Outcome {
+pub fn restore_state<M: Model>(inst: &mut Instance<M>, function: &str, snap: &Snapshot) -> Outcome {
     inst.check(function, allowed::ANY)?;
     inst.restore_state(function, snap)
 }
 
-pub fn directional_derivative(inst: &mut Instance, unknowns: &[ValueReference], knowns: &[ValueReference], seed: &[f64], out: &mut [f64]) -> Outcome {
+pub fn directional_derivative<M: Model>(inst: &mut Instance<M>, unknowns: &[ValueReference], knowns: &[ValueReference], seed: &[f64], out: &mut [f64]) -> Outcome {
     const F: &str = "fmi3GetDirectionalDerivative";
     inst.check(F, allowed::DERIVATIVES)?;
     inst.directional_derivative(F, unknowns, knowns, seed, out)
 }
 
-pub fn adjoint_derivative(inst: &mut Instance, unknowns: &[ValueReference], knowns: &[ValueReference], seed: &[f64], out: &mut [f64]) -> Outcome {
+pub fn adjoint_derivative<M: Model>(inst: &mut Instance<M>, unknowns: &[ValueReference], knowns: &[ValueReference], seed: &[f64], out: &mut [f64]) -> Outcome {
     const F: &str = "fmi3GetAdjointDerivative";
     inst.check(F, allowed::DERIVATIVES)?;
     inst.adjoint_derivative(F, unknowns, knowns, seed, out)
@@ -178,12 +178,12 @@ pub fn adjoint_derivative(inst: &mut Instance, unknowns: &[ValueReference], know
 /// `time` last where it depends on time (as the description lists them). An event indicator's
 /// are not listed in the description, which means every known: the inputs, the continuous
 /// states and time.
-pub fn dependencies(inst: &Instance, function: &str, vr: ValueReference) -> Result<Vec<ValueReference>, Status> {
+pub fn dependencies<M: Model>(inst: &Instance<M>, function: &str, vr: ValueReference) -> Result<Vec<ValueReference>, Status> {
     inst.check(function, allowed::ANY)?;
     let first = super::description::FIRST_EVENT_INDICATOR;
     if (first..first + inst.number_of_event_indicators() as ValueReference).contains(&vr) {
-        let inputs = inst.info.variables.iter().filter(|v| v.causality == crate::variables::Causality::Input).map(|v| v.vr);
-        return Ok(inputs.chain(inst.info.states.iter().copied()).chain([super::description::TIME]).collect());
+        let inputs = M::INFO.variables.iter().filter(|v| v.causality == crate::variables::Causality::Input).map(|v| v.vr);
+        return Ok(inputs.chain(M::INFO.states.iter().copied()).chain([super::description::TIME]).collect());
     }
     let (list, on_time) = inst.dependencies(function, vr)?;
     Ok(list.iter().copied().chain(on_time.then_some(super::description::TIME)).collect())
@@ -191,7 +191,7 @@ pub fn dependencies(inst: &Instance, function: &str, vr: ValueReference) -> Resu
 
 /// Functions of a capability the FMUs do not declare, or of states never entered: refused in
 /// every state.
-pub fn not_provided(inst: &Instance, function: &str, what: &str) -> Status {
+pub fn not_provided<M: Model>(inst: &Instance<M>, function: &str, what: &str) -> Status {
     inst.fail(function, Status::Error, &format!("not provided: {what}"))
 }
 
@@ -199,7 +199,7 @@ pub fn not_provided(inst: &Instance, function: &str, what: &str) -> Status {
 // Clocks
 
 /// The state check of each clock function, made before its value references are looked at.
-pub fn clock_gate(inst: &Instance, function: &str) -> Result<(), Status> {
+pub fn clock_gate<M: Model>(inst: &Instance<M>, function: &str) -> Result<(), Status> {
     match function {
         "fmi3GetClock" | "fmi3SetClock" => inst.check(function, allowed::EVENT),
         "fmi3SetIntervalDecimal" | "fmi3SetIntervalFraction" | "fmi3SetShiftDecimal" | "fmi3SetShiftFraction" => inst.check(function, allowed::SET_INTERVAL),
@@ -207,26 +207,26 @@ pub fn clock_gate(inst: &Instance, function: &str) -> Result<(), Status> {
     }
 }
 
-pub fn get_interval(inst: &mut Instance, function: &str, vr: ValueReference) -> Result<(f64, bool), Status> {
+pub fn get_interval<M: Model>(inst: &mut Instance<M>, function: &str, vr: ValueReference) -> Result<(f64, bool), Status> {
     inst.check(function, allowed::GET_INTERVAL)?;
     inst.clock_interval(function, vr)
 }
 
-pub fn set_interval(inst: &mut Instance, function: &str, vr: ValueReference, interval: f64) -> Outcome {
+pub fn set_interval<M: Model>(inst: &mut Instance<M>, function: &str, vr: ValueReference, interval: f64) -> Outcome {
     inst.check(function, allowed::SET_INTERVAL)?;
     inst.set_clock_interval(function, vr, interval)
 }
 
 /// fmi3GetShift*: the first tick is at the start time (shift 0), where the sample of
 /// initialization is already taken.
-pub fn get_shift(inst: &Instance, function: &str, vr: ValueReference) -> Result<f64, Status> {
+pub fn get_shift<M: Model>(inst: &Instance<M>, function: &str, vr: ValueReference) -> Result<f64, Status> {
     inst.check(function, allowed::GET_INTERVAL)?;
     inst.clock(function, vr)?;
     Ok(0.0)
 }
 
 /// fmi3SetShift*: only the shift the clock has, 0.
-pub fn set_shift(inst: &Instance, function: &str, vr: ValueReference, shift: f64) -> Outcome {
+pub fn set_shift<M: Model>(inst: &Instance<M>, function: &str, vr: ValueReference, shift: f64) -> Outcome {
     inst.check(function, allowed::SET_INTERVAL)?;
     inst.clock(function, vr)?;
     if shift != 0.0 {
@@ -256,22 +256,22 @@ crate::skin::checked_calls! {
     do_step(t: f64, h: f64) -> Outcome = "fmi3DoStep", CoSimulation, allowed::STEP => do_step;
 }
 
-pub fn enter_continuous_time_mode(inst: &mut Instance) -> Outcome {
+pub fn enter_continuous_time_mode<M: Model>(inst: &mut Instance<M>) -> Outcome {
     transition(inst, "fmi3EnterContinuousTimeMode", Interface::ModelExchange, allowed::EVENT, Some(State::ContinuousTimeMode))
 }
 
-pub fn completed_integrator_step(inst: &mut Instance) -> Outcome {
+pub fn completed_integrator_step<M: Model>(inst: &mut Instance<M>) -> Outcome {
     transition(inst, "fmi3CompletedIntegratorStep", Interface::ModelExchange, allowed::CONTINUOUS, None)?;
     inst.completed_integrator_step();
     Ok(Status::Ok)
 }
 
-pub fn number_of_states(inst: &Instance) -> Result<usize, Status> {
+pub fn number_of_states<M: Model>(inst: &Instance<M>) -> Result<usize, Status> {
     inst.check_for("fmi3GetNumberOfContinuousStates", Interface::ModelExchange, allowed::NUMBERS)?;
     Ok(inst.number_of_states())
 }
 
-pub fn number_of_event_indicators(inst: &Instance) -> Result<usize, Status> {
+pub fn number_of_event_indicators<M: Model>(inst: &Instance<M>) -> Result<usize, Status> {
     inst.check_for("fmi3GetNumberOfEventIndicators", Interface::ModelExchange, allowed::NUMBERS)?;
     Ok(inst.number_of_event_indicators())
 }
@@ -281,6 +281,6 @@ pub fn number_of_event_indicators(inst: &Instance) -> Result<usize, Status> {
 
 /// fmi3EnterStepMode: from Event Mode, which a Co-Simulation instance without event mode never
 /// enters.
-pub fn enter_step_mode(inst: &mut Instance) -> Outcome {
+pub fn enter_step_mode<M: Model>(inst: &mut Instance<M>) -> Outcome {
     transition(inst, "fmi3EnterStepMode", Interface::CoSimulation, allowed::EVENT, Some(State::StepComplete))
 }

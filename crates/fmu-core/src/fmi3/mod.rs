@@ -2,5 +2,6 @@
 //! instance core as FMI 2.0.
 
 pub mod description;
+pub mod exports;
 pub mod ffi;
 pub mod machine;

@@ -1,0 +1,35 @@
+//! An FMI 2.0 and FMI 3.0 exporter for models written in Rust: Co-Simulation and Model
+//! Exchange from one shared library, for any number of models.
+//!
+//! A model implements [`model::Model`] (its equations over a value array) and declares its
+//! facts in a [`model::ModelInfo`] (variable table, interfaces, experiment); a `cdylib` crate
+//! lists its models in [`export_fmus!`], which expands the C functions of both FMI versions
+//! in that crate. The rest is here and names no model:
+//! - `fmi2`, `fmi3`: each version's skin, its `extern "C"` argument conversion (`ffi`), its
+//!   state machines (`machine`) and the signatures the macro expands (`exports`);
+//! - `skin`: what the C boundary of every version shares (panic guard, handles, arrays);
+//! - `instance`: the version-neutral core of one instance (values and their refresh, argument
+//!   checks, stepping, events, FMU state);
+//! - `variables`, `model_description`, `fmi3::description`: the variable table and the
+//!   modelDescription.xml of each version generated from it; `token` the GUID and
+//!   instantiationToken, computed at compile time from the same facts;
+//! - `solver`, `fmu_state`, `logger`, `handle`, `status`.
+
+// Comparisons are written `!(a >= b)` on purpose where a NaN must fail the check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+mod export;
+pub mod fmi2;
+pub mod fmi3;
+pub mod fmu_state;
+pub mod handle;
+pub mod instance;
+pub mod logger;
+pub mod model;
+pub mod model_description;
+#[doc(hidden)]
+pub mod skin;
+pub mod solver;
+pub mod status;
+pub mod token;
+pub mod variables;
