@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AeroDAQ" guid="{0adfd50b-47c6-a2a9-9246-041e45c4f978}" description="Data acquisition of the Quanser Aero between plant and controller: encoder quantization, filtered-difference rate estimation, seeded Gaussian noise, transport delay, amplifier saturation; all off by default (outputs = inputs)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AeroDAQ" guid="{5ab261ea-a0d6-a193-b971-cbd00895c673}" description="Data acquisition of the Quanser Aero between plant and controller: encoder quantization, filtered-difference rate estimation, seeded Gaussian noise, transport delay, amplifier saturation; all off by default (outputs = inputs)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="AeroDAQ" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="AeroDAQ" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -67,34 +67,34 @@
       <Real unit="V"/>
     </ScalarVariable>
     <ScalarVariable name="sample_period" valueReference="12" description="Sample period T &gt; 0 of Model Exchange (time events) and of the FMI 3.0 clock 'sample'; Co-Simulation samples at every communication point and ignores it. The rate filter divides by the time elapsed between samples" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.001"/>
+      <Real unit="s" min="0.0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="voltage_limit" valueReference="13" description="Amplifier saturation |u| &lt;= voltage_limit after the controller's quantizer; 0 = off. The Quanser Aero's amplifier: 24 V" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V" start="0.0"/>
+      <Real unit="V" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="encoder_counts" valueReference="14" description="Encoder counts per revolution N (a whole number, validated at the end of initialization); the angles read as whole counts of 2 pi/N. 0 = exact angles. Quanser Aero: 2048 for pitch (quadrature). Applies to yaw too unless yaw_encoder_counts &gt; 0" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.0"/>
+      <Real min="0.0" max="9007199254740991.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="yaw_encoder_counts" valueReference="15" description="Counts per revolution of the yaw encoder (a whole number) if &gt; 0; 0 = encoder_counts. Quanser Aero: 4096" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.0"/>
+      <Real min="0.0" max="9007199254740991.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="encoder_floor" valueReference="16" description="false: the reading is the nearest count, round(x N/(2 pi)) (error within +-half a count, zero mean); true: the count of the last edge passed, floor(x N/(2 pi)), as a counter zeroed at x = 0 reads (error in [0, 1) count below the angle)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <ScalarVariable name="rate_filter_cutoff" valueReference="17" description="0: pass the true rates through; f_c &gt; 0: estimate each rate from the measured angle, w_k = w_{k-1} + a ((th_k - th_{k-1})/T_k - w_{k-1}), a = 1 - exp(-2 pi f_c T_k), T_k the time since the previous sample, w_0 = the true rate at the first sample" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="0.0"/>
+      <Real unit="Hz" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="noise_angle_std" valueReference="18" description="Standard deviation of the Gaussian noise added to each true angle before the encoder (so a reading stays a whole count); 0 = off" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0.0"/>
+      <Real unit="rad" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="noise_rate_std" valueReference="19" description="Standard deviation of the Gaussian noise added to each rate (true or estimated); 0 = off" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="noise_seed" valueReference="20" description="Seed of the noise generator (a whole number in [0, 2^53 - 1]); xoshiro256** seeded by splitmix64, normals by Box-Muller, four per sample; its state is part of the FMU state" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.0"/>
+      <Real min="0.0" max="9007199254740991.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="delay_samples" valueReference="21" description="Transport delay d of the measurement path in whole samples (a whole number in [0, 100]): the outputs at sample k are the measurement of sample k - d, and that of the first sample while k &lt; d; 0 = off" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.0"/>
+      <Real min="0.0" max="100.0" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

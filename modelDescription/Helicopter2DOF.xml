@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{a24a6c4a-7af4-4ea3-a61c-f80d961ace3e}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{4679e874-c3f9-be41-e903-4a2cce70ddad}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -77,25 +77,25 @@
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="m" valueReference="6" description="Total mass of the Aero body" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="1.07"/>
+      <Real unit="kg" min="0.0" start="1.07"/>
     </ScalarVariable>
     <ScalarVariable name="g" valueReference="7" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s2" start="9.81"/>
+      <Real unit="m/s2" min="0.0" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="l_cm" valueReference="8" description="Distance from the pivot to the centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.0037247776090258197"/>
+      <Real unit="m" min="0.0" start="0.0037247776090258197"/>
     </ScalarVariable>
     <ScalarVariable name="I_p" valueReference="9" description="Pitch moment of inertia about the centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.02119250630151403"/>
+      <Real unit="kg.m2" min="0.0" start="0.02119250630151403"/>
     </ScalarVariable>
     <ScalarVariable name="I_y" valueReference="10" description="Yaw moment of inertia" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0212073514475273"/>
+      <Real unit="kg.m2" min="0.0" start="0.0212073514475273"/>
     </ScalarVariable>
     <ScalarVariable name="D_Vp" valueReference="11" description="Viscous damping of pitch (the true plant's viscous friction; the controller's estimate of it may differ)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.006828767166103791"/>
+      <Real unit="N.m.s/rad" min="0.0" start="0.006828767166103791"/>
     </ScalarVariable>
     <ScalarVariable name="D_Vy" valueReference="12" description="Viscous damping of yaw (the true plant's viscous friction; the controller's estimate of it may differ)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.009276095523148441"/>
+      <Real unit="N.m.s/rad" min="0.0" start="0.009276095523148441"/>
     </ScalarVariable>
     <ScalarVariable name="K_pp" valueReference="13" description="Thrust torque gain, main motor on pitch" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m/V" start="0.0010730919832448813"/>
@@ -113,7 +113,7 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <ScalarVariable name="solver_tolerance" valueReference="18" description="Bound on the estimated local error of each internal RK4 substep, relative to max(1, |x|); sets how many equal substeps a doStep takes (one at 1-5 ms by default)" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1e-10"/>
+      <Real min="1e-14" max="0.001" start="1e-10"/>
     </ScalarVariable>
     <ScalarVariable name="theta1_1" valueReference="19" description="θ1,1 = D_Vp/(I_p + m l_cm²), eq. (5)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="1/s"/>
@@ -167,25 +167,25 @@
       <Real derivative="34" unit="V/s"/>
     </ScalarVariable>
     <ScalarVariable name="motor_time_constant_1" valueReference="36" description="Time constant T1 of the first-order lag from u1 to the main motor's thrust voltage; 0 = off (thrust follows u1 at once, the paper's model). Typical: 0.02-0.1 s (Quanser Aero 2 manual, Table 2: R_m J_m/(k_t k_m) = 0.019 s for the bare rotor; the propeller's inertia, not published, lengthens it: an assumption)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.0"/>
+      <Real unit="s" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="motor_time_constant_2" valueReference="37" description="Time constant T2 of the first-order lag from u2 to the tail motor's thrust voltage; 0 = off. Typical values as for motor_time_constant_1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.0"/>
+      <Real unit="s" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="thrust_nonlinearity" valueReference="38" description="epsilon in [0, 1] of the thrust map g(v) = (1 - epsilon) v + epsilon v|v|/thrust_reference_voltage that replaces each voltage in the thrust terms of eq. (3); 0 = linear (off), 1 = thrust proportional to v|v| (propeller thrust ~ speed squared, speed ~ voltage: an assumption, no thrust curve is published)" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.0"/>
+      <Real min="0.0" max="1.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="thrust_reference_voltage" valueReference="39" description="Voltage at which the nonlinear thrust map equals the linear one, g(+-V_ref) = +-V_ref: the K gains of eqs. (6)-(7) are read as secant gains there. Default 18 V, the motors' nominal voltage (Quanser Aero 2 manual, Table 2)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V" start="18.0"/>
+      <Real unit="V" min="0.0" start="18.0"/>
     </ScalarVariable>
     <ScalarVariable name="coulomb_pitch" valueReference="40" description="Coulomb friction of the pitch axis as an angular acceleration F_cp: dx3/dt gets -F_cp tanh(x3/coulomb_smoothing_velocity); 0 = off. No figure is published for the Aero: a study parameter (issue 10 measured 0.5)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s2" start="0.0"/>
+      <Real unit="rad/s2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="coulomb_yaw" valueReference="41" description="Coulomb friction of the yaw axis as an angular acceleration F_cy: dx4/dt gets -F_cy tanh(x4/coulomb_smoothing_velocity); 0 = off" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s2" start="0.0"/>
+      <Real unit="rad/s2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="coulomb_smoothing_velocity" valueReference="42" description="omega_s of the smoothed Coulomb friction F tanh(omega/omega_s), which replaces sign(omega) so that the ODE stays smooth for the solvers (slope F/omega_s at rest). Default 0.01 rad/s, an assumption" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="0.01"/>
+      <Real unit="rad/s" min="0.0" start="0.01"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

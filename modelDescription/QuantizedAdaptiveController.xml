@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QuantizedAdaptiveController" guid="{98829473-2347-c757-fdbd-27738e86267e}" description="Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
+<fmiModelDescription fmiVersion="2.0" modelName="QuantizedAdaptiveController" guid="{e216c8f8-06b0-f8cd-e9dd-a3ad1ded3745}" description="Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
   <ModelExchange modelIdentifier="QuantizedAdaptiveController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="QuantizedAdaptiveController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -170,16 +170,16 @@
       <Real unit="V2.s"/>
     </ScalarVariable>
     <ScalarVariable name="c1" valueReference="40" description="Design gain c1 of the virtual control alpha1, eq. (13)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1/s" start="6.0"/>
+      <Real unit="1/s" min="0.0" start="6.0"/>
     </ScalarVariable>
     <ScalarVariable name="c2" valueReference="41" description="Design gain c2 of the virtual control alpha2, eq. (14)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1/s" start="6.0"/>
+      <Real unit="1/s" min="0.0" start="6.0"/>
     </ScalarVariable>
     <ScalarVariable name="c3" valueReference="42" description="Design gain c3, eq. (21)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1/s" start="3.0"/>
+      <Real unit="1/s" min="0.0" start="3.0"/>
     </ScalarVariable>
     <ScalarVariable name="c4" valueReference="43" description="Design gain c4, eq. (22)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1/s" start="3.0"/>
+      <Real unit="1/s" min="0.0" start="3.0"/>
     </ScalarVariable>
     <ScalarVariable name="gamma1_1" valueReference="44" description="Adaptation gain for θ̂1,1 (diagonal of Γ)" causality="parameter" variability="fixed" initial="exact">
       <Real start="1.0"/>
@@ -209,10 +209,10 @@
       <Real start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="l1" valueReference="53" description="Quantization interval l1 of input 1, eq. (8); 0 = no quantization" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V" start="0.0"/>
+      <Real unit="V" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="l2" valueReference="54" description="Quantization interval l2 of input 2, eq. (8); 0 = no quantization" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V" start="0.0"/>
+      <Real unit="V" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="u10" valueReference="55" description="u_{1,0} of eq. (8): q(u1) = 0 for |u1| &lt; u_{1,0} + l1/2; must exceed -l1/2" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" start="0.0"/>
@@ -221,13 +221,13 @@
       <Real unit="V" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="lambda" valueReference="57" description="lambda of eq. (44)-(45), 0 &lt; lambda &lt; 1" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.999"/>
+      <Real min="0.0" max="1.0" start="0.999"/>
     </ScalarVariable>
     <ScalarVariable name="pitch_ref_amplitude" valueReference="58" description="Amplitude of the internal pitch reference A sin(2 pi f t) + offset" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" start="0.6981317007977318"/>
     </ScalarVariable>
     <ScalarVariable name="pitch_ref_frequency" valueReference="59" description="Frequency of the internal pitch reference" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="0.05"/>
+      <Real unit="Hz" min="0.0" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="pitch_ref_offset" valueReference="60" description="Offset of the internal pitch reference" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" start="0.0"/>
@@ -236,7 +236,7 @@
       <Real unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="yaw_ref_frequency" valueReference="62" description="Frequency of the internal yaw reference" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="0.05"/>
+      <Real unit="Hz" min="0.0" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="yaw_ref_offset" valueReference="63" description="Offset of the internal yaw reference" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" start="0.0"/>
@@ -329,16 +329,16 @@
       <Real start="0.81"/>
     </ScalarVariable>
     <ScalarVariable name="det_B_min" valueReference="93" description="Smallest det(B_hat) accepted; a step that would go below it is discarded" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1e-9"/>
+      <Real min="0.0" start="1e-9"/>
     </ScalarVariable>
     <ScalarVariable name="sample_period" valueReference="94" description="Model Exchange: &gt; 0 runs the sampled-data algorithm of Co-Simulation with time events every sample_period; 0 runs the continuous-time controller with quantizer state events. Co-Simulation samples at every communication point and ignores it" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.001"/>
+      <Real unit="s" min="0.0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="quantizer_hysteresis" valueReference="95" description="Model Exchange, continuous mode only (beyond the paper): q(u) changes only once u is this far past a cell boundary, which bounds the switching rate when the loop slides along a boundary" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V" start="0.01"/>
+      <Real unit="V" min="0.0" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="max_event_rate" valueReference="96" description="Model Exchange, continuous mode: quantizer switches faster than this on average over a block of 100 switches end the simulation with fmi2Discard (event storm guard)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1/s" start="100000.0"/>
+      <Real unit="1/s" min="0.0" start="100000.0"/>
     </ScalarVariable>
     <ScalarVariable name="der(theta1_hat_1)" valueReference="97" description="Proj{Gamma1 phi1 z3}, eq. (24)" causality="local" variability="continuous">
       <Real derivative="23"/>

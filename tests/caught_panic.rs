@@ -58,7 +58,7 @@ fn a_panic_is_caught_reported_and_poisons_the_instance_until_reset() {
             };
             refused("fmi2SetReal", fmi.set(c, input, 0.2));
             refused("fmi2Terminate", unsafe { (fmi.terminate)(c) });
-            refused("fmi2EnterInitializationMode", unsafe { (fmi.enter_init)(c) });
+            refused("fmi2EnterInitializationMode", unsafe { (fmi.enter_initialization_mode)(c) });
             if interface == CS {
                 refused("fmi2DoStep", unsafe { (fmi.do_step)(c, 0.01, 0.01, 1) });
             } else {
@@ -85,15 +85,15 @@ fn a_panic_is_caught_reported_and_poisons_the_instance_until_reset() {
                 }
             }
             unsafe {
-                (fmi.free)(c);
-                (fmi.free)(fresh);
+                (fmi.free_instance)(c);
+                (fmi.free_instance)(fresh);
             }
 
             // A poisoned instance can also be freed without a reset.
             let c = fmi.instantiate_as(id, env, interface);
             fmi.initialize(c, 0.0);
             assert_eq!(unsafe { panic_for_test(c) }, ERROR, "{what}");
-            unsafe { (fmi.free)(c) };
+            unsafe { (fmi.free_instance)(c) };
             assert_eq!(caught_panics(), before + 2, "{what}");
         }
     }

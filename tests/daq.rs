@@ -8,6 +8,7 @@ mod common;
 use aero_models::daq::*;
 use common::fmi3::Fmi3;
 use common::*;
+use fmu_import::fmi2;
 use std::f64::consts::TAU;
 use std::ffi::{c_int, c_void};
 
@@ -25,13 +26,13 @@ fn daq_cs(fmi: &Fmi, env: usize, parameters: &[(u32, f64)], floor: bool) -> Comp
     let c = fmi.instantiate_cs(ID, env);
     assert!(!c.is_null());
     unsafe {
-        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        assert_eq!((fmi.enter_init)(c), OK);
+        assert_eq!((fmi.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((fmi.enter_initialization_mode)(c), OK);
         for &(vr, x) in parameters {
             assert_eq!(fmi.set(c, vr, x), OK, "{}", VARIABLES[vr as usize].name);
         }
         assert_eq!((fmi.set_boolean)(c, &ENCODER_FLOOR, 1, &(floor as c_int)), OK);
-        assert_eq!((fmi.exit_init)(c), OK, "{:?}", messages(env));
+        assert_eq!((fmi.exit_initialization_mode)(c), OK, "{:?}", messages(env));
     }
     c
 }
@@ -75,7 +76,7 @@ fn defaults_pass_every_value_through_bit_for_bit() {
         }
         assert_eq!(y.map(f64::to_bits), x.map(f64::to_bits), "sample {k}");
     }
-    unsafe { (fmi.free)(c) };
+    unsafe { (fmi.free_instance)(c) };
 }
 
 /// Encoder readings worked by hand: 0.1 rad is 0.1·2048/2π = 32.595 counts of the pitch encoder
@@ -90,12 +91,12 @@ fn the_encoder_reads_whole_counts() {
             let m = sample(&fmi, c, k, [x, x, 0.3, -0.4]);
             assert_eq!(m, [p * pitch_count, y * yaw_count, 0.3, -0.4], "floor {floor}, angle {x}");
         }
-        unsafe { (fmi.free)(c) };
+        unsafe { (fmi.free_instance)(c) };
     }
     // Without yaw_encoder_counts both axes use encoder_counts.
     let c = daq_cs(&fmi, 1102, &[(ENCODER_COUNTS, 2048.0)], false);
     assert_eq!(sample(&fmi, c, 0, [0.1, 0.1, 0.0, 0.0])[..2], [33.0 * pitch_count; 2]);
-    unsafe { (fmi.free)(c) };
+    unsafe { (fmi.free_instance)(c) };
 }
 
 /// A ramp θ = v·t through the filtered difference with a constant T: the difference quotient is
@@ -119,7 +120,7 @@ fn the_rate_filter_follows_a_ramp_in_closed_form() {
         }
         assert_eq!(m[..2], [v * t, -2.0 * v * t], "the angles are exact without the encoder");
     }
-    unsafe { (fmi.free)(c) };
+    unsafe { (fmi.free_instance)(c) };
 }
 
 #[test]
@@ -136,7 +137,7 @@ fn saturation_clamps_the_applied_voltage_only() {
             }
             assert_eq!(u.map(f64::to_bits), [want, -want].map(f64::to_bits), "limit {limit}, command {cmd}");
         }
-        unsafe { (fmi.free)(c) };
+        unsafe { (fmi.free_instance)(c) };
     }
 }
 
@@ -152,7 +153,7 @@ fn a_delay_of_k_samples_shifts_the_measurements_by_k() {
             let m = sample(&fmi, c, k, x(k));
             assert_eq!(m, x(k.saturating_sub(d)), "delay {d}, sample {k}");
         }
-        unsafe { (fmi.free)(c) };
+        unsafe { (fmi.free_instance)(c) };
     }
 }
 
@@ -166,7 +167,7 @@ fn noise_has_the_stated_statistics() {
     let run = |seed: f64| -> Vec<[f64; 4]> {
         let c = daq_cs(&fmi, 1106, &[(NOISE_ANGLE_STD, sa), (NOISE_RATE_STD, sr), (NOISE_SEED, seed)], false);
         let out = (0..n).map(|k| sample(&fmi, c, k, [1.0, -2.0, 0.0, 3.0])).collect();
-        unsafe { (fmi.free)(c) };
+        unsafe { (fmi.free_instance)(c) };
         out
     };
     let a = run(7.0);
@@ -206,9 +207,9 @@ fn a_restored_state_repeats_the_same_noise() {
         sample(&fmi, c, k, x(k));
     }
     let mut s = std::ptr::null_mut();
-    unsafe { assert_eq!((fmi.get_state)(c, &mut s), OK) };
+    unsafe { assert_eq!((fmi.get_fmu_state)(c, &mut s), OK) };
     let first: Vec<[f64; 4]> = (500..1500).map(|k| sample(&fmi, c, k, x(k))).collect();
-    unsafe { assert_eq!((fmi.set_state)(c, s), OK) };
+    unsafe { assert_eq!((fmi.set_fmu_state)(c, s), OK) };
     let again: Vec<[f64; 4]> = (500..1500).map(|k| sample(&fmi, c, k, x(k))).collect();
     assert_eq!(again, first, "after fmi2SetFMUstate");
 
@@ -216,24 +217,24 @@ fn a_restored_state_repeats_the_same_noise() {
     let bytes = {
         let mut n = 0;
         unsafe {
-            assert_eq!((fmi.state_size)(c, s, &mut n), OK);
+            assert_eq!((fmi.serialized_fmu_state_size)(c, s, &mut n), OK);
             let mut b = vec![0u8; n];
-            assert_eq!((fmi.serialize)(c, s, b.as_mut_ptr() as *mut _, n), OK);
+            assert_eq!((fmi.serialize_fmu_state)(c, s, b.as_mut_ptr() as *mut _, n), OK);
             b
         }
     };
     let fresh = daq_cs(&fmi, 1108, &params, false);
     unsafe {
         let mut t = std::ptr::null_mut();
-        assert_eq!((fmi.deserialize)(fresh, bytes.as_ptr() as *const _, bytes.len(), &mut t), OK);
-        assert_eq!((fmi.set_state)(fresh, t), OK);
-        assert_eq!((fmi.free_state)(fresh, &mut t), OK);
+        assert_eq!((fmi.deserialize_fmu_state)(fresh, bytes.as_ptr() as *const _, bytes.len(), &mut t), OK);
+        assert_eq!((fmi.set_fmu_state)(fresh, t), OK);
+        assert_eq!((fmi.free_fmu_state)(fresh, &mut t), OK);
     }
     let moved: Vec<[f64; 4]> = (500..1500).map(|k| sample(&fmi, fresh, k, x(k))).collect();
     assert_eq!(moved, first, "after deserialization into another instance");
 
     // A nervous importer: reads before setting, sets twice, reads three times.
-    unsafe { assert_eq!((fmi.set_state)(c, s), OK) };
+    unsafe { assert_eq!((fmi.set_fmu_state)(c, s), OK) };
     let nervous: Vec<[f64; 4]> = (500..1500)
         .map(|k| {
             let mut y = [0.0; 4];
@@ -251,9 +252,9 @@ fn a_restored_state_repeats_the_same_noise() {
         .collect();
     assert_eq!(nervous, first, "extra gets and sets change the results");
     unsafe {
-        assert_eq!((fmi.free_state)(c, &mut s), OK);
-        (fmi.free)(c);
-        (fmi.free)(fresh);
+        assert_eq!((fmi.free_fmu_state)(c, &mut s), OK);
+        (fmi.free_instance)(c);
+        (fmi.free_instance)(fresh);
     }
 }
 
@@ -267,20 +268,20 @@ fn every_corruption_of_a_saved_state_is_refused() {
     }
     let mut s = std::ptr::null_mut();
     let good = unsafe {
-        assert_eq!((fmi.get_state)(c, &mut s), OK);
+        assert_eq!((fmi.get_fmu_state)(c, &mut s), OK);
         let mut n = 0;
-        assert_eq!((fmi.state_size)(c, s, &mut n), OK);
+        assert_eq!((fmi.serialized_fmu_state_size)(c, s, &mut n), OK);
         let mut b = vec![0u8; n];
-        assert_eq!((fmi.serialize)(c, s, b.as_mut_ptr() as *mut _, n), OK);
+        assert_eq!((fmi.serialize_fmu_state)(c, s, b.as_mut_ptr() as *mut _, n), OK);
         b
     };
     let before = fmi.reals(c, &VARIABLES);
     let try_bytes = |b: &[u8]| unsafe {
         let mut t: *mut c_void = std::ptr::null_mut();
-        let r = (fmi.deserialize)(c, b.as_ptr() as *const _, b.len(), &mut t);
+        let r = (fmi.deserialize_fmu_state)(c, b.as_ptr() as *const _, b.len(), &mut t);
         assert!(r != OK || !t.is_null());
         if !t.is_null() {
-            (fmi.free_state)(c, &mut t);
+            (fmi.free_fmu_state)(c, &mut t);
         }
         r
     };
@@ -294,26 +295,37 @@ fn every_corruption_of_a_saved_state_is_refused() {
     }
     assert_eq!(fmi.reals(c, &VARIABLES), before);
     unsafe {
-        assert_eq!((fmi.free_state)(c, &mut s), OK);
-        (fmi.free)(c);
+        assert_eq!((fmi.free_fmu_state)(c, &mut s), OK);
+        (fmi.free_instance)(c);
     }
 }
 
 #[test]
 fn integer_parameters_must_be_whole_numbers_in_range() {
     let fmi = Fmi::load();
-    for (vr, bad) in [(ENCODER_COUNTS, 2048.5), (YAW_ENCODER_COUNTS, -4096.0), (NOISE_SEED, 1e17), (DELAY_SAMPLES, 101.0), (DELAY_SAMPLES, 0.5), (SAMPLE_PERIOD, 0.0)] {
+    // Outside the declared range: refused by the set (fmi2Discard, nothing set); in it but not
+    // whole, or a period of 0: refused when initialization ends.
+    let outside = [(YAW_ENCODER_COUNTS, -4096.0), (NOISE_SEED, 1e17), (DELAY_SAMPLES, 101.0)];
+    let not_whole = [(ENCODER_COUNTS, 2048.5), (DELAY_SAMPLES, 0.5), (SAMPLE_PERIOD, 0.0)];
+    for (vr, bad) in outside.into_iter().chain(not_whole) {
         let env = 1110;
         let c = fmi.instantiate_cs(ID, env);
+        let name = VARIABLES[vr as usize].name;
         unsafe {
-            assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
-            assert_eq!((fmi.enter_init)(c), OK);
-            assert_eq!(fmi.set(c, vr, bad), OK);
-            assert_eq!((fmi.exit_init)(c), ERROR, "{} = {bad}", VARIABLES[vr as usize].name);
-            (fmi.free)(c);
+            assert_eq!((fmi.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!((fmi.enter_initialization_mode)(c), OK);
+            if outside.contains(&(vr, bad)) {
+                assert_eq!(fmi.set(c, vr, bad), DISCARD, "{name} = {bad}");
+                assert_eq!(fmi.reals(c, &VARIABLES[vr as usize..=vr as usize])[0], VARIABLES[vr as usize].start.unwrap().to_bits(), "{name} was set");
+                assert_eq!((fmi.exit_initialization_mode)(c), OK);
+            } else {
+                assert_eq!(fmi.set(c, vr, bad), OK);
+                assert_eq!((fmi.exit_initialization_mode)(c), ERROR, "{name} = {bad}");
+            }
+            (fmi.free_instance)(c);
         }
-        let last = messages(env).pop().unwrap();
-        assert!(last.2.contains(VARIABLES[vr as usize].name), "{last:?}");
+        let last = messages(env).into_iter().rfind(|m| m.0 != 0).unwrap();
+        assert!(last.2.contains(name), "{last:?}");
     }
 }
 
@@ -356,17 +368,9 @@ fn the_three_fmu_loop_with_defaults_is_the_two_fmu_loop() {
     // The loop really ran: the pitch follows the 40° reference (it reaches it at t = 5 s).
     assert!(largest_pitch > 0.6 || steps < 6000, "largest pitch {largest_pitch}");
     assert!(fmi.get(three.ctrl, controller::U_TOTAL) > 0.0);
-    unsafe { (fmi.free)(daq) };
+    unsafe { (fmi.free_instance)(daq) };
     two.free();
     three.free();
-}
-
-/// The FMI 2.0 Model Exchange functions a time-event driver calls.
-struct Me2 {
-    enter_event_mode: unsafe extern "C" fn(Component) -> c_int,
-    new_discrete_states: unsafe extern "C" fn(Component, *mut EventInfo) -> c_int,
-    enter_continuous_time_mode: unsafe extern "C" fn(Component) -> c_int,
-    set_time: unsafe extern "C" fn(Component, f64) -> c_int,
 }
 
 const ALL_ON: [(u32, f64); 8] = [
@@ -391,7 +395,7 @@ const SAMPLES: usize = 400;
 fn co_simulation_samples(fmi: &Fmi) -> Vec<[f64; 4]> {
     let c = daq_cs(fmi, 1113, &ALL_ON, false);
     let out = (0..SAMPLES).map(|k| sample(fmi, c, k, truth(k))).collect();
-    unsafe { (fmi.free)(c) };
+    unsafe { (fmi.free_instance)(c) };
     out
 }
 
@@ -401,14 +405,7 @@ fn co_simulation_samples(fmi: &Fmi) -> Vec<[f64; 4]> {
 #[test]
 fn model_exchange_samples_at_its_time_events_as_co_simulation_does() {
     let fmi = Fmi::load();
-    let me = unsafe {
-        Me2 {
-            enter_event_mode: fmi.lib.get("fmi2EnterEventMode"),
-            new_discrete_states: fmi.lib.get("fmi2NewDiscreteStates"),
-            enter_continuous_time_mode: fmi.lib.get("fmi2EnterContinuousTimeMode"),
-            set_time: fmi.lib.get("fmi2SetTime"),
-        }
-    };
+    let me: &fmi2::Functions = &fmi;
     let reference = co_simulation_samples(&fmi);
     let env = 1114;
     let c = fmi.instantiate_me(ID, env);
@@ -419,13 +416,13 @@ fn model_exchange_samples_at_its_time_events_as_co_simulation_does() {
         y
     };
     unsafe {
-        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        assert_eq!((fmi.enter_init)(c), OK);
+        assert_eq!((fmi.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((fmi.enter_initialization_mode)(c), OK);
         for (vr, x) in ALL_ON {
             assert_eq!(fmi.set(c, vr, x), OK);
         }
         assert_eq!((fmi.set_real)(c, TRUE.as_ptr(), 4, truth(0).as_ptr()), OK);
-        assert_eq!((fmi.exit_init)(c), OK);
+        assert_eq!((fmi.exit_initialization_mode)(c), OK);
         got.push(read(c));
         let mut info = EventInfo::default();
         assert_eq!((me.new_discrete_states)(c, &mut info), OK);
@@ -448,7 +445,7 @@ fn model_exchange_samples_at_its_time_events_as_co_simulation_does() {
             assert_eq!(info.new_discrete_states_needed, 0);
             got.push(read(c));
         }
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
     assert_eq!(got, reference);
 }
@@ -474,16 +471,16 @@ fn the_fmi3_clock_takes_the_same_samples() {
         assert!(!c.is_null());
         let mut got = Vec::new();
         unsafe {
-            assert_eq!((fmi3.enter_init)(c, false, 0.0, 0.0, false, 0.0), OK);
+            assert_eq!((fmi3.enter_initialization_mode)(c, false, 0.0, 0.0, false, 0.0), OK);
             for (vr, x) in ALL_ON {
                 assert_eq!(fmi3.set(c, vr, x), OK);
             }
             assert_eq!((fmi3.set_float64)(c, TRUE.as_ptr(), 4, truth(0).as_ptr(), 4), OK);
-            assert_eq!((fmi3.exit_init)(c), OK);
+            assert_eq!((fmi3.exit_initialization_mode)(c), OK);
             if me || events {
                 // Event Mode: the interval is sample_period.
                 let (mut interval, mut qualifier) = (0.0, 0);
-                assert_eq!((fmi3.get_interval)(c, &clock, 1, &mut interval, &mut qualifier), OK, "ME {me}: {:?}", messages(env));
+                assert_eq!((fmi3.get_interval_decimal)(c, &clock, 1, &mut interval, &mut qualifier), OK, "ME {me}: {:?}", messages(env));
                 assert_eq!(interval, H);
             }
             for k in 0..SAMPLES {
@@ -514,7 +511,7 @@ fn the_fmi3_clock_takes_the_same_samples() {
                     assert_eq!(fmi3.step_events(c, t, H), (OK, true, t + H), "the step ends at the tick");
                 }
             }
-            (fmi3.free)(c);
+            (fmi3.free_instance)(c);
         }
         assert_eq!(got, reference, "ME {me}, event mode {events}, clock activated {activate}");
     }

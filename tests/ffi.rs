@@ -5,24 +5,14 @@ use aero_models::{controller, helicopter};
 use common::*;
 use std::ffi::{CString, c_char};
 
-/// Every FMI 2.0 function of the common, Co-Simulation and Model Exchange interfaces.
-const FUNCTIONS: [&str; 44] = [
-    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
-    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset",
-    "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger",
-    "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate", "fmi2GetDirectionalDerivative",
-    "fmi2EnterEventMode", "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode", "fmi2CompletedIntegratorStep",
-    "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives", "fmi2GetEventIndicators",
-    "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates", "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
-];
+/// Every FMI 2.0 function of the common, Co-Simulation and Model Exchange interfaces: the
+/// importer's table, which loads each of them by name.
+use fmu_import::fmi2::FUNCTIONS;
 
 #[test]
 fn every_fmi2_and_fmi3_function_is_exported_and_nothing_else_of_those_names() {
     let lib = Library::open();
-    for f in FUNCTIONS.iter().chain(&common::fmi3::FUNCTIONS) {
+    for f in FUNCTIONS.iter().chain(common::fmi3::FUNCTIONS) {
         assert!(!lib.symbol(f).is_null(), "{f} is not exported");
     }
     // The dynamic symbol table holds the 44 + 75 functions and no other fmi2 or fmi3 name.
@@ -63,7 +53,7 @@ fn the_packaged_library_exports_only_the_fmi_functions() {
     let release = library_path().parent().unwrap().parent().unwrap().join("release").join(LIBRARY_FILE);
     assert!(release.exists(), "{} not built: run build/package.sh first", release.display());
     let exported = exported_symbols(&release);
-    let expected: Vec<&str> = FUNCTIONS.iter().chain(&common::fmi3::FUNCTIONS).copied().collect();
+    let expected: Vec<&str> = FUNCTIONS.iter().chain(common::fmi3::FUNCTIONS).copied().collect();
     let others: Vec<&String> = exported.iter().filter(|s| !expected.contains(&s.as_str())).collect();
     assert!(others.is_empty(), "exported besides the FMI functions: {others:?}");
     assert_eq!(exported.len(), expected.len(), "{exported:?}");
@@ -86,7 +76,7 @@ fn version_and_platform() {
 fn instantiate_refuses_bad_arguments_and_logs_why() {
     let fmi = Fmi::load();
     let guid = CString::new(fmu_core::model_description::guid(&helicopter::INFO)).unwrap();
-    let cb = Callbacks { logger: Some(record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: 101 as *mut _ };
+    let cb = Callbacks { logger: Some(record_logger()), allocate_memory: None, free_memory: None, step_finished: None, component_environment: 101 as *mut _ };
     let name = c"plant".as_ptr();
     unsafe {
         assert!((fmi.instantiate)(name, 1, c"{not-a-guid}".as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
@@ -98,7 +88,7 @@ fn instantiate_refuses_bad_arguments_and_logs_why() {
         // refused: tests/hostile_arguments.rs).
         let c = (fmi.instantiate)(name, 1, guid.as_ptr(), c"file:///tmp/a%20b/resources".as_ptr(), &cb, 0, 0);
         assert!(!c.is_null());
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
     let msgs = messages(101);
     assert!(msgs.len() >= 5, "{msgs:?}");
@@ -120,8 +110,8 @@ fn a_guid_selects_the_model() {
     assert_eq!(fmi.get(c, controller::HAT[2]), 0.0007);
     assert_eq!(fmi.get(c, controller::C[0]), 6.0);
     unsafe {
-        (fmi.free)(p);
-        (fmi.free)(c);
+        (fmi.free_instance)(p);
+        (fmi.free_instance)(c);
     }
 }
 
@@ -172,7 +162,7 @@ fn illegal_calls_return_error_with_a_message_and_leave_the_instance_usable() {
         let mut t = 0.0;
         assert_eq!((fmi.get_real_status)(c, 2, &mut t), OK);
         assert_eq!(t, 0.1);
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
     let msgs = messages(env);
     let errors: Vec<_> = msgs.iter().filter(|m| m.0 == ERROR).collect();
@@ -186,12 +176,12 @@ fn stop_time_is_enforced() {
     let fmi = Fmi::load();
     let c = fmi.instantiate_cs("Helicopter2DOF", 104);
     unsafe {
-        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 1, 1.0), OK);
-        assert_eq!((fmi.enter_init)(c), OK);
-        assert_eq!((fmi.exit_init)(c), OK);
+        assert_eq!((fmi.setup_experiment)(c, 0, 0.0, 0.0, 1, 1.0), OK);
+        assert_eq!((fmi.enter_initialization_mode)(c), OK);
+        assert_eq!((fmi.exit_initialization_mode)(c), OK);
         assert_eq!((fmi.do_step)(c, 0.0, 1.0, 1), OK);
         assert_eq!((fmi.do_step)(c, 1.0, 0.5, 1), ERROR);
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
 }
 
@@ -201,14 +191,18 @@ fn invalid_parameters_are_refused_at_initialization() {
     let env = 105;
     let c = fmi.instantiate_cs("QuantizedAdaptiveController", env);
     unsafe {
-        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        assert_eq!((fmi.enter_init)(c), OK);
-        assert_eq!(fmi.set(c, controller::LAMBDA, 1.5), OK);
-        assert_eq!((fmi.exit_init)(c), ERROR);
-        assert!(messages(env).iter().any(|m| m.2.contains("lambda")));
+        assert_eq!((fmi.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((fmi.enter_initialization_mode)(c), OK);
+        // Outside its declared range [0, 1]: not set (fmi2Discard).
+        assert_eq!(fmi.set(c, controller::LAMBDA, 1.5), DISCARD);
+        assert!(messages(env).iter().any(|m| m.2.contains("lambda must lie in [0.0, 1.0], is 1.5: not set")));
+        // In the range, but 0 < lambda < 1 is the model's own check, when initialization ends.
+        assert_eq!(fmi.set(c, controller::LAMBDA, 1.0), OK);
+        assert_eq!((fmi.exit_initialization_mode)(c), ERROR);
+        assert!(messages(env).iter().any(|m| m.2.contains("lambda must lie in (0, 1), is 1")));
         assert_eq!(fmi.set(c, controller::LAMBDA, 0.9), OK);
-        assert_eq!((fmi.exit_init)(c), OK);
-        (fmi.free)(c);
+        assert_eq!((fmi.exit_initialization_mode)(c), OK);
+        (fmi.free_instance)(c);
     }
 }
 
@@ -222,7 +216,7 @@ fn a_percent_in_a_message_is_not_a_format() {
         assert_eq!((fmi.set_debug_logging)(c, 1, 1, cats.as_ptr()), ERROR);
         let good = [c"logEvents".as_ptr()];
         assert_eq!((fmi.set_debug_logging)(c, 1, 1, good.as_ptr()), OK);
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
     assert!(messages(env).iter().any(|m| m.2.contains("'%s%n%d'")));
 }
@@ -242,7 +236,7 @@ fn reset_returns_to_a_fresh_instance() {
     assert_eq!(fmi.get(c, controller::Z_TRACK), 0.0);
     assert_eq!(fmi.get(c, controller::PITCH), 0.0);
     assert_eq!(fmi.get(c, controller::HAT[0]), 0.322);
-    unsafe { (fmi.free)(c) };
+    unsafe { (fmi.free_instance)(c) };
 }
 
 #[test]
@@ -266,7 +260,7 @@ fn debug_logging_honours_categories() {
         assert_eq!((fmi.terminate)(c), OK);
         let msgs = messages(env);
         assert!(msgs.iter().any(|m| m.1 == "logEvents" && m.2.contains("terminated")), "{msgs:?}");
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
     // The environment handed back is the importer's.
     assert!(LOG.lock().unwrap().iter().filter(|m| m.0 == env).count() >= 3);

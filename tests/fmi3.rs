@@ -6,6 +6,7 @@ mod common;
 use aero_models::{controller, helicopter};
 use common::fmi3::Fmi3;
 use common::*;
+use fmu_import::fmi2;
 use std::ffi::{c_int, c_void};
 
 const H: f64 = 1e-3;
@@ -15,33 +16,6 @@ const H: f64 = 1e-3;
 fn loop_steps() -> usize {
     let seconds: f64 = std::env::var("AERO_FMU_LOOP_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(50.0);
     (seconds / H) as usize
-}
-
-/// The FMI 2.0 Model Exchange functions the clocked comparison calls.
-struct Me2 {
-    enter_event_mode: unsafe extern "C" fn(Component) -> c_int,
-    new_discrete_states: unsafe extern "C" fn(Component, *mut EventInfo) -> c_int,
-    enter_continuous_time_mode: unsafe extern "C" fn(Component) -> c_int,
-    set_time: unsafe extern "C" fn(Component, f64) -> c_int,
-    set_states: unsafe extern "C" fn(Component, *const f64, usize) -> c_int,
-    get_states: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
-    get_derivatives: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
-}
-
-impl Me2 {
-    fn load(lib: &Library) -> Me2 {
-        unsafe {
-            Me2 {
-                enter_event_mode: lib.get("fmi2EnterEventMode"),
-                new_discrete_states: lib.get("fmi2NewDiscreteStates"),
-                enter_continuous_time_mode: lib.get("fmi2EnterContinuousTimeMode"),
-                set_time: lib.get("fmi2SetTime"),
-                set_states: lib.get("fmi2SetContinuousStates"),
-                get_states: lib.get("fmi2GetContinuousStates"),
-                get_derivatives: lib.get("fmi2GetDerivatives"),
-            }
-        }
-    }
 }
 
 /// One communication step of the paper loop in the main job's order (runner/src/closed_loop.rs):
@@ -95,8 +69,8 @@ fn fmi2_paper_loop(fmi: &Fmi, n: usize, env: usize) -> (Vec<u64>, Vec<u64>, Vec<
     assert!(fmi.get(c2, controller::Z_TRACK) > 0.0 && fmi.get(c2, controller::U_TOTAL) > 0.0);
     let result = (trace, fmi.reals(p2, &helicopter::VARIABLES), fmi.reals(c2, &controller::VARIABLES));
     unsafe {
-        (fmi.free)(p2);
-        (fmi.free)(c2);
+        (fmi.free_instance)(p2);
+        (fmi.free_instance)(c2);
     }
     result
 }
@@ -128,8 +102,8 @@ fn the_paper_loop_through_fmi3_is_bit_identical_to_fmi2() {
     assert_eq!(fmi3.reals(p3, &helicopter::VARIABLES), plant2);
     assert_eq!(fmi3.reals(c3, &controller::VARIABLES), ctrl2);
     unsafe {
-        (fmi3.free)(p3);
-        (fmi3.free)(c3);
+        (fmi3.free_instance)(p3);
+        (fmi3.free_instance)(c3);
     }
 }
 
@@ -137,7 +111,7 @@ fn the_paper_loop_through_fmi3_is_bit_identical_to_fmi2() {
 #[test]
 fn time_is_the_independent_variable() {
     let fmi3 = Fmi3::load();
-    let time = fmu_core::fmi3::description::TIME;
+    let time = aero_models::helicopter::INFO.time;
     let p = fmi3.instantiate_cs("Helicopter2DOF", 603);
     fmi3.initialize_with(p, 0.5, &[]);
     assert_eq!(fmi3.step(p, 0.5, 0.25).0, OK);
@@ -146,7 +120,7 @@ fn time_is_the_independent_variable() {
     assert_eq!(unsafe { (fmi3.get_float64)(p, vrs.as_ptr(), 2, out.as_mut_ptr(), 2) }, OK);
     assert_eq!(out[1], 0.75);
     assert_eq!(fmi3.set(p, time, 1.0), ERROR);
-    unsafe { (fmi3.free)(p) };
+    unsafe { (fmi3.free_instance)(p) };
 }
 
 /// nValues must equal nValueReferences (every variable is a scalar).
@@ -159,7 +133,7 @@ fn n_values_must_match_the_scalars() {
     let mut out = [0.0; 3];
     unsafe {
         assert_eq!((fmi3.get_float64)(p, vrs.as_ptr(), 2, out.as_mut_ptr(), 3), ERROR);
-        (fmi3.free)(p);
+        (fmi3.free_instance)(p);
     }
     assert!(messages(604).iter().any(|m| m.2.contains("nValues = 3, but the 2 value references are all scalars")), "{:?}", messages(604));
 }
@@ -173,18 +147,18 @@ fn an_instance_of_one_version_is_refused_by_the_other() {
     let c3 = fmi3.instantiate_cs("Helicopter2DOF", 606);
     let mut x = 0.0;
     unsafe {
-        assert_eq!((fmi3.enter_init)(c2, false, 0.0, 0.0, false, 0.0), ERROR);
+        assert_eq!((fmi3.enter_initialization_mode)(c2, false, 0.0, 0.0, false, 0.0), ERROR);
         assert_eq!((fmi3.get_float64)(c2, &helicopter::PITCH, 1, &mut x, 1), ERROR);
-        (fmi3.free)(c2);
-        assert_eq!((fmi.setup)(c3, 0, 0.0, 0.0, 0, 0.0), ERROR);
+        (fmi3.free_instance)(c2);
+        assert_eq!((fmi.setup_experiment)(c3, 0, 0.0, 0.0, 0, 0.0), ERROR);
         assert_eq!((fmi.get_real)(c3, &helicopter::PITCH, 1, &mut x), ERROR);
-        (fmi.free)(c3);
+        (fmi.free_instance)(c3);
         // Neither was freed nor changed by the other version's calls.
         fmi.initialize(c2, 0.0);
         fmi3.initialize_with(c3, 0.0, &[]);
         assert_eq!(fmi.get(c2, helicopter::PITCH), fmi3.get(c3, helicopter::PITCH));
-        (fmi.free)(c2);
-        (fmi3.free)(c3);
+        (fmi.free_instance)(c2);
+        (fmi3.free_instance)(c3);
     }
     assert!(messages(605).iter().any(|m| m.2.contains("an FMI 3 function was called with an instance of FMI 2")), "{:?}", messages(605));
     assert!(messages(606).iter().any(|m| m.2.contains("an FMI 2 function was called with an instance of FMI 3")), "{:?}", messages(606));
@@ -214,7 +188,7 @@ fn adjoint_derivatives_are_the_transposed_directional_derivatives() {
         // A state away from the origin and non-zero inputs, so that the Jacobian is full
         // (the same point as x0, u0 of the central differences below).
         let x = [0.3, -0.2, 0.5, -0.4, 2.0, -1.0];
-        assert_eq!((fmi3.set_states)(p, x.as_ptr(), 6), OK);
+        assert_eq!((fmi3.set_continuous_states)(p, x.as_ptr(), 6), OK);
         assert_eq!(fmi3.set(p, helicopter::U1, 3.0), OK);
         assert_eq!(fmi3.set(p, helicopter::U2, -2.0), OK);
     }
@@ -225,7 +199,7 @@ fn adjoint_derivatives_are_the_transposed_directional_derivatives() {
         let mut seed = vec![0.0; nk];
         seed[j] = 1.0;
         let mut col = vec![0.0; nu];
-        assert_eq!(unsafe { (fmi3.directional)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, seed.as_ptr(), nk, col.as_mut_ptr(), nu) }, OK);
+        assert_eq!(unsafe { (fmi3.get_directional_derivative)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, seed.as_ptr(), nk, col.as_mut_ptr(), nu) }, OK);
         for i in 0..nu {
             by_columns[i][j] = col[i];
         }
@@ -235,10 +209,10 @@ fn adjoint_derivatives_are_the_transposed_directional_derivatives() {
     let (x0, u0): ([f64; 6], [f64; 2]) = ([0.3, -0.2, 0.5, -0.4, 2.0, -1.0], [3.0, -2.0]);
     let evaluate = |x: &[f64; 6], u: &[f64; 2]| -> Vec<f64> {
         let mut dx = [0.0; 6];
-        unsafe { assert_eq!((fmi3.set_states)(p, x.as_ptr(), 6), OK) };
+        unsafe { assert_eq!((fmi3.set_continuous_states)(p, x.as_ptr(), 6), OK) };
         assert_eq!(fmi3.set(p, helicopter::U1, u[0]), OK);
         assert_eq!(fmi3.set(p, helicopter::U2, u[1]), OK);
-        unsafe { assert_eq!((fmi3.get_derivatives)(p, dx.as_mut_ptr(), 6), OK) };
+        unsafe { assert_eq!((fmi3.get_continuous_state_derivatives)(p, dx.as_mut_ptr(), 6), OK) };
         dx.iter().copied().chain(PLANT_OUT.iter().map(|&vr| fmi3.get(p, vr))).collect()
     };
     let mut worst_fd = 0.0f64;
@@ -267,7 +241,7 @@ fn adjoint_derivatives_are_the_transposed_directional_derivatives() {
         let mut seed = vec![0.0; nu];
         seed[i] = 1.0;
         let mut row = vec![0.0; nk];
-        assert_eq!(unsafe { (fmi3.adjoint)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, seed.as_ptr(), nu, row.as_mut_ptr(), nk) }, OK);
+        assert_eq!(unsafe { (fmi3.get_adjoint_derivative)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, seed.as_ptr(), nu, row.as_mut_ptr(), nk) }, OK);
         for j in 0..nk {
             let (d, a) = (by_columns[i][j], row[j]);
             assert!((d - a).abs() <= 1e-12 * d.abs().max(a.abs()), "d{}/d{}: directional {d}, adjoint {a}", unknowns[i], knowns[j]);
@@ -280,11 +254,11 @@ fn adjoint_derivatives_are_the_transposed_directional_derivatives() {
     let s: Vec<f64> = (0..nu).map(|i| 1.0 - 0.3 * i as f64).collect();
     let (mut jv, mut jts) = (vec![0.0; nu], vec![0.0; nk]);
     unsafe {
-        assert_eq!((fmi3.directional)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, v.as_ptr(), nk, jv.as_mut_ptr(), nu), OK);
-        assert_eq!((fmi3.adjoint)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, s.as_ptr(), nu, jts.as_mut_ptr(), nk), OK);
+        assert_eq!((fmi3.get_directional_derivative)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, v.as_ptr(), nk, jv.as_mut_ptr(), nu), OK);
+        assert_eq!((fmi3.get_adjoint_derivative)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, s.as_ptr(), nu, jts.as_mut_ptr(), nk), OK);
         // nSeed and nSensitivity are checked: the adjoint's seed has one entry per unknown.
-        assert_eq!((fmi3.adjoint)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, s.as_ptr(), nk, jts.as_mut_ptr(), nk), ERROR);
-        (fmi3.free)(p);
+        assert_eq!((fmi3.get_adjoint_derivative)(p, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, s.as_ptr(), nk, jts.as_mut_ptr(), nk), ERROR);
+        (fmi3.free_instance)(p);
     }
     let lhs: f64 = s.iter().zip(&jv).map(|(a, b)| a * b).sum();
     let rhs: f64 = jts.iter().zip(&v).map(|(a, b)| a * b).sum();
@@ -308,18 +282,18 @@ fn fmu_state_restores_within_its_version_and_is_refused_by_the_other() {
     };
     run(c3, 0, 200);
     let mut state: *mut c_void = std::ptr::null_mut();
-    unsafe { assert_eq!((fmi3.get_state)(c3, &mut state), OK) };
+    unsafe { assert_eq!((fmi3.get_fmu_state)(c3, &mut state), OK) };
     let bytes = fmi3.serialized(c3);
     let reference = run(c3, 200, 300);
     // The same instance, set back.
-    unsafe { assert_eq!((fmi3.set_state)(c3, state), OK) };
+    unsafe { assert_eq!((fmi3.set_fmu_state)(c3, state), OK) };
     assert_eq!(run(c3, 200, 300), reference, "restored FMU state continues bit-identically");
     // Another instance, from the bytes.
     let other = fmi3.instantiate_cs("QuantizedAdaptiveController", 608);
     let mut restored: *mut c_void = std::ptr::null_mut();
     unsafe {
-        assert_eq!((fmi3.deserialize)(other, bytes.as_ptr(), bytes.len(), &mut restored), OK);
-        assert_eq!((fmi3.set_state)(other, restored), OK);
+        assert_eq!((fmi3.deserialize_fmu_state)(other, bytes.as_ptr(), bytes.len(), &mut restored), OK);
+        assert_eq!((fmi3.set_fmu_state)(other, restored), OK);
     }
     assert_eq!(run(other, 200, 300), reference, "deserialized FMU state continues bit-identically");
 
@@ -328,24 +302,24 @@ fn fmu_state_restores_within_its_version_and_is_refused_by_the_other() {
     fmi.initialize(c2, 0.0);
     let mut s2: *mut c_void = std::ptr::null_mut();
     unsafe {
-        assert_eq!((fmi.set_state)(c2, state), ERROR);
-        assert_eq!((fmi.deserialize)(c2, bytes.as_ptr() as *const _, bytes.len(), &mut s2), ERROR);
+        assert_eq!((fmi.set_fmu_state)(c2, state), ERROR);
+        assert_eq!((fmi.deserialize_fmu_state)(c2, bytes.as_ptr() as *const _, bytes.len(), &mut s2), ERROR);
         assert!(s2.is_null());
         // ... and the FMI 3.0 instance the FMI 2.0 state.
-        assert_eq!((fmi.get_state)(c2, &mut s2), OK);
-        assert_eq!((fmi3.set_state)(other, s2), ERROR);
+        assert_eq!((fmi.get_fmu_state)(c2, &mut s2), OK);
+        assert_eq!((fmi3.set_fmu_state)(other, s2), ERROR);
         let (mut n, mut b) = (0, vec![0u8; 4096]);
-        assert_eq!((fmi.state_size)(c2, s2, &mut n), OK);
-        assert_eq!((fmi.serialize)(c2, s2, b.as_mut_ptr() as *mut _, n), OK);
+        assert_eq!((fmi.serialized_fmu_state_size)(c2, s2, &mut n), OK);
+        assert_eq!((fmi.serialize_fmu_state)(c2, s2, b.as_mut_ptr() as *mut _, n), OK);
         let mut s3: *mut c_void = std::ptr::null_mut();
-        assert_eq!((fmi3.deserialize)(c3, b.as_ptr(), n, &mut s3), ERROR);
+        assert_eq!((fmi3.deserialize_fmu_state)(c3, b.as_ptr(), n, &mut s3), ERROR);
         assert!(s3.is_null());
-        assert_eq!((fmi.free_state)(c2, &mut s2), OK);
-        assert_eq!((fmi3.free_state)(c3, &mut state), OK);
-        assert_eq!((fmi3.free_state)(other, &mut restored), OK);
-        (fmi.free)(c2);
-        (fmi3.free)(c3);
-        (fmi3.free)(other);
+        assert_eq!((fmi.free_fmu_state)(c2, &mut s2), OK);
+        assert_eq!((fmi3.free_fmu_state)(c3, &mut state), OK);
+        assert_eq!((fmi3.free_fmu_state)(other, &mut restored), OK);
+        (fmi.free_instance)(c2);
+        (fmi3.free_instance)(c3);
+        (fmi3.free_instance)(other);
     }
     let said = |env: usize, text: &str| messages(env).iter().any(|m| m.0 == ERROR && m.2.contains(text));
     assert!(said(609, "the FMU state was saved by an FMI 3 instance, this one is FMI 2"), "{:?}", messages(609));
@@ -372,7 +346,7 @@ fn the_controller_without_clock_activation_equals_the_fmi2_sampled_mode() {
 
 fn clocked_controller_against_fmi2(activate: bool, env: usize) {
     let (fmi, fmi3) = (Fmi::load(), Fmi3::load());
-    let me2 = Me2::load(&fmi.lib);
+    let me2: &fmi2::Functions = &fmi;
     let l = [(controller::L[0], 1.0), (controller::L[1], 1.0)];
     let period = 1e-3;
     let n = loop_steps();
@@ -396,9 +370,9 @@ fn clocked_controller_against_fmi2(activate: bool, env: usize) {
     let mut interval = 0.0;
     let mut qualifier = 0;
     unsafe {
-        assert_eq!((fmi3.get_interval)(c3, &clock, 1, &mut interval, &mut qualifier), OK);
+        assert_eq!((fmi3.get_interval_decimal)(c3, &clock, 1, &mut interval, &mut qualifier), OK);
         assert_eq!((interval, qualifier), (period, 2), "fmi3IntervalChanged the first time");
-        assert_eq!((fmi3.get_interval)(c3, &clock, 1, &mut interval, &mut qualifier), OK);
+        assert_eq!((fmi3.get_interval_decimal)(c3, &clock, 1, &mut interval, &mut qualifier), OK);
         assert_eq!((interval, qualifier), (period, 1), "fmi3IntervalUnchanged after");
     }
     let nx = controller::STATES.len();
@@ -441,10 +415,10 @@ fn clocked_controller_against_fmi2(activate: bool, env: usize) {
             let mut dx = [0.0; 6];
             assert_eq!((me2.get_derivatives)(plant, dx.as_mut_ptr(), 6), OK);
             // Both controllers: one Euler step of their estimates and integrals to t + T.
-            assert_eq!((me2.get_states)(c2, s2.as_mut_ptr(), nx), OK);
-            assert_eq!((fmi3.get_states)(c3, s3.as_mut_ptr(), nx), OK);
+            assert_eq!((me2.get_continuous_states)(c2, s2.as_mut_ptr(), nx), OK);
+            assert_eq!((fmi3.get_continuous_states)(c3, s3.as_mut_ptr(), nx), OK);
             assert_eq!((me2.get_derivatives)(c2, d2.as_mut_ptr(), nx), OK);
-            assert_eq!((fmi3.get_derivatives)(c3, d3.as_mut_ptr(), nx), OK);
+            assert_eq!((fmi3.get_continuous_state_derivatives)(c3, d3.as_mut_ptr(), nx), OK);
             for i in 0..nx {
                 s2[i] += period * d2[i];
                 s3[i] += period * d3[i];
@@ -453,12 +427,12 @@ fn clocked_controller_against_fmi2(activate: bool, env: usize) {
                 x_plant[i] += period * dx[i];
             }
             assert_eq!((me2.set_time)(plant, t + period), OK);
-            assert_eq!((me2.set_states)(plant, x_plant.as_ptr(), 6), OK);
+            assert_eq!((me2.set_continuous_states)(plant, x_plant.as_ptr(), 6), OK);
             let t1 = (k + 1) as f64 * period;
             assert_eq!((me2.set_time)(c2, t1), OK);
             assert_eq!((fmi3.set_time)(c3, t1), OK);
-            assert_eq!((me2.set_states)(c2, s2.as_ptr(), nx), OK);
-            assert_eq!((fmi3.set_states)(c3, s3.as_ptr(), nx), OK);
+            assert_eq!((me2.set_continuous_states)(c2, s2.as_ptr(), nx), OK);
+            assert_eq!((fmi3.set_continuous_states)(c3, s3.as_ptr(), nx), OK);
             let (mut enter, mut terminate) = (true, true);
             assert_eq!((fmi3.completed_integrator_step)(c3, true, &mut enter, &mut terminate), OK);
             assert!(!enter && !terminate);
@@ -468,28 +442,28 @@ fn clocked_controller_against_fmi2(activate: bool, env: usize) {
     // The controller did sample: q(u) left its initial level.
     assert!(fmi.get(c2, controller::Z_TRACK) > 0.0 && u2.iter().any(|&q| q != 0.0), "{u2:?}");
     unsafe {
-        (fmi.free)(plant);
-        (fmi.free)(c2);
-        (fmi3.free)(c3);
+        (fmi.free_instance)(plant);
+        (fmi.free_instance)(c2);
+        (fmi3.free_instance)(c3);
     }
 }
 
 /// The event indicators are variables too in FMI 3.0 (value references from
-/// FIRST_EVENT_INDICATOR): fmi3GetFloat64 of them equals fmi3GetEventIndicators.
+/// first_event_indicator): fmi3GetFloat64 of them equals fmi3GetEventIndicators.
 #[test]
 fn event_indicator_variables_read_the_event_indicators() {
     let fmi3 = Fmi3::load();
     let c = fmi3.instantiate_me("QuantizedAdaptiveController", 612);
     // Continuous mode with quantization: the indicators are the distances to the cell edges.
     fmi3.initialize_with(c, 0.0, &[(controller::SAMPLE_PERIOD, 0.0), (controller::L[0], 1.0), (controller::L[1], 1.0), (controller::PITCH, 0.3)]);
-    let first = fmu_core::fmi3::description::FIRST_EVENT_INDICATOR;
+    let first = controller::INFO.first_event_indicator;
     let vrs = [first, first + 1];
     let (mut by_variable, mut by_function) = ([0.0; 2], [0.0; 2]);
     let get_indicators: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int = unsafe { fmi3.lib.get("fmi3GetEventIndicators") };
     unsafe {
         assert_eq!((fmi3.get_float64)(c, vrs.as_ptr(), 2, by_variable.as_mut_ptr(), 2), OK);
         assert_eq!(get_indicators(c, by_function.as_mut_ptr(), 2), OK);
-        (fmi3.free)(c);
+        (fmi3.free_instance)(c);
     }
     assert_eq!(by_variable, by_function);
     assert!(by_variable.iter().all(|&z| z != 1.0), "the continuous mode's indicators, not the placeholder: {by_variable:?}");
@@ -523,13 +497,13 @@ fn variable_dependencies_are_the_tables() {
         let inputs = table.iter().filter(|v| v.causality == fmu_core::variables::Causality::Input).count();
         for k in 0..info.event_indicators {
             let mut n = 0;
-            assert_eq!(unsafe { number(c, fmu_core::fmi3::description::event_indicator_vr(k), &mut n) }, OK);
+            assert_eq!(unsafe { number(c, fmu_core::fmi3::description::event_indicator_vr(info, k), &mut n) }, OK);
             assert_eq!(n, inputs + info.states.len() + 1, "{id} event indicator {k}");
         }
         // A parameter is neither: refused.
         let mut n = 0;
         assert_eq!(unsafe { number(c, table.iter().find(|v| v.causality == fmu_core::variables::Causality::Parameter).unwrap().vr, &mut n) }, ERROR);
-        unsafe { (fmi3.free)(c) };
+        unsafe { (fmi3.free_instance)(c) };
     }
 }
 
@@ -591,8 +565,8 @@ fn fmi3_state_restores_in_a_fresh_process_bit_identically() {
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(child, uninterrupted, "continuation in a fresh process differs");
     unsafe {
-        (fmi3.free)(p);
-        (fmi3.free)(c);
+        (fmi3.free_instance)(p);
+        (fmi3.free_instance)(c);
     }
 }
 
@@ -608,17 +582,17 @@ fn child_continues_from_serialized_fmi3_state() {
         let b = std::fs::read(dir.join(file)).unwrap();
         let mut s = std::ptr::null_mut();
         unsafe {
-            assert_eq!((fmi3.deserialize)(inst, b.as_ptr(), b.len(), &mut s), OK);
-            assert_eq!((fmi3.set_state)(inst, s), OK);
-            assert_eq!((fmi3.free_state)(inst, &mut s), OK);
+            assert_eq!((fmi3.deserialize_fmu_state)(inst, b.as_ptr(), b.len(), &mut s), OK);
+            assert_eq!((fmi3.set_fmu_state)(inst, s), OK);
+            assert_eq!((fmi3.free_fmu_state)(inst, &mut s), OK);
         }
     }
     let result = continue3(&fmi3, p, c, SAVED_AT, CONTINUED);
     let text: Vec<String> = result.iter().map(|x| x.to_string()).collect();
     std::fs::write(dir.join("result"), text.join(" ")).unwrap();
     unsafe {
-        (fmi3.free)(p);
-        (fmi3.free)(c);
+        (fmi3.free_instance)(p);
+        (fmi3.free_instance)(c);
     }
 }
 
@@ -655,14 +629,14 @@ fn event_mode_loop(activate: bool, env: usize) {
     let mut trace = Vec::with_capacity(trace2.len());
     unsafe {
         assert_eq!((fmi3.get_float64)(p, PLANT_OUT.as_ptr(), 4, x.as_mut_ptr(), 4), OK);
-        assert_eq!((fmi3.enter_init)(c, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!((fmi3.enter_initialization_mode)(c, false, 0.0, 0.0, false, 0.0), OK);
         for (vr, v) in L1 {
             assert_eq!(fmi3.set(c, vr, v), OK);
         }
         assert_eq!((fmi3.set_float64)(c, CTRL_IN.as_ptr(), 4, x.as_ptr(), 4), OK);
-        assert_eq!((fmi3.exit_init)(c), OK);
+        assert_eq!((fmi3.exit_initialization_mode)(c), OK);
         let (mut interval, mut qualifier) = (0.0, 0);
-        assert_eq!((fmi3.get_interval)(c, &clock, 1, &mut interval, &mut qualifier), OK);
+        assert_eq!((fmi3.get_interval_decimal)(c, &clock, 1, &mut interval, &mut qualifier), OK);
         assert_eq!(interval, H);
         for k in 0..=n {
             let t = k as f64 * H;
@@ -700,9 +674,9 @@ fn event_mode_loop(activate: bool, env: usize) {
     assert!(messages(env + 2).iter().any(|m| m.0 == DISCARD && m.2.contains("would pass the sample clock's tick")), "{:?}", messages(env + 2));
     assert_eq!(fmi3.step_events(c2, 0.5 * H, 0.5 * H), (OK, true, H));
     unsafe {
-        (fmi3.free)(p);
-        (fmi3.free)(c);
-        (fmi3.free)(c2);
+        (fmi3.free_instance)(p);
+        (fmi3.free_instance)(c);
+        (fmi3.free_instance)(c2);
     }
 }
 
@@ -719,24 +693,24 @@ fn fmu_state_keeps_the_clock_activation() {
     let mut active = false;
     unsafe {
         assert_eq!((fmi3.set_clock)(c, &clock, 1, &true), OK);
-        assert_eq!((fmi3.get_state)(c, &mut state), OK);
+        assert_eq!((fmi3.get_fmu_state)(c, &mut state), OK);
         assert_eq!((fmi3.set_clock)(c, &clock, 1, &false), OK);
         assert_eq!(get_clock(c, &clock, 1, &mut active), OK);
         assert!(!active);
-        assert_eq!((fmi3.set_state)(c, state), OK);
+        assert_eq!((fmi3.set_fmu_state)(c, state), OK);
         assert_eq!(get_clock(c, &clock, 1, &mut active), OK);
         assert!(active, "the activation saved with the state");
         // ... through the bytes too.
         let bytes = fmi3.serialized(c);
         assert_eq!((fmi3.set_clock)(c, &clock, 1, &false), OK);
         let mut restored: *mut c_void = std::ptr::null_mut();
-        assert_eq!((fmi3.deserialize)(c, bytes.as_ptr(), bytes.len(), &mut restored), OK);
-        assert_eq!((fmi3.set_state)(c, restored), OK);
+        assert_eq!((fmi3.deserialize_fmu_state)(c, bytes.as_ptr(), bytes.len(), &mut restored), OK);
+        assert_eq!((fmi3.set_fmu_state)(c, restored), OK);
         assert_eq!(get_clock(c, &clock, 1, &mut active), OK);
         assert!(active);
-        assert_eq!((fmi3.free_state)(c, &mut state), OK);
-        assert_eq!((fmi3.free_state)(c, &mut restored), OK);
-        (fmi3.free)(c);
+        assert_eq!((fmi3.free_fmu_state)(c, &mut state), OK);
+        assert_eq!((fmi3.free_fmu_state)(c, &mut restored), OK);
+        (fmi3.free_instance)(c);
     }
 }
 
@@ -750,8 +724,8 @@ fn fmi3_and_fmi2_instances_on_sixteen_threads_match_sequential_runs() {
         let (p, c) = paper_pair3_with(&fmi3, 0, l);
         let result = continue3(&fmi3, p, c, 0, 3000);
         unsafe {
-            (fmi3.free)(p);
-            (fmi3.free)(c);
+            (fmi3.free_instance)(p);
+            (fmi3.free_instance)(c);
         }
         result
     };
@@ -774,8 +748,8 @@ fn fmi3_and_fmi2_instances_on_sixteen_threads_match_sequential_runs() {
         let mut out = fmi.reals(p, &helicopter::VARIABLES);
         out.extend(fmi.reals(c, &controller::VARIABLES));
         unsafe {
-            (fmi.free)(p);
-            (fmi.free)(c);
+            (fmi.free_instance)(p);
+            (fmi.free_instance)(c);
         }
         out
     };

@@ -30,7 +30,7 @@ fn a_panic_is_caught_and_poisons_the_fmi3_instance_until_reset() {
         }
         fmi3.initialize_with(c, 0.0, &[]);
         assert_eq!(fmi3.get(c, controller::HAT[0]), 0.322);
-        unsafe { (fmi3.free)(c) };
+        unsafe { (fmi3.free_instance)(c) };
         let msgs = messages(env);
         assert!(msgs.iter().any(|m| m.0 == ERROR && m.2.contains("internal error (panic caught)")), "{msgs:?}");
         assert!(msgs.iter().any(|m| m.2.contains("fmi3GetFloat64: not allowed in state Error")), "{msgs:?}");

@@ -31,7 +31,8 @@
 mod common;
 #[path = "random_support/mod.rs"]
 mod random_support;
-use fmu_core::fmi3::description::TIME;
+/// The value reference of `time`, the same in the three models (checked in `model_description`).
+const TIME: u32 = aero_models::helicopter::INFO.time;
 use aero_fmu::by_identifier;
 use aero_models::controller;
 use common::fmi3::{Fmi3, LogMessage, record_log_message};
@@ -148,10 +149,10 @@ impl Refs {
             (Refs::Of(_, picks), None) => picks.iter().map(|&i| i as u32).collect(),
             (Refs::Of(class, picks), Some(m)) => {
                 let info = by_identifier(IDS[m as usize]).unwrap();
-                let of = |c: Causality| info.variables.iter().filter(move |v| v.causality == c && v.ty == Type::Real).map(|v| v.vr);
+                let of = |c: Causality| info.variables.iter().filter(move |v| v.causality == c && v.ty == Type::Float64).map(|v| v.vr);
                 let list: Vec<u32> = match class {
                     Class::Inputs => of(Causality::Input).collect(),
-                    Class::Reals => info.variables.iter().filter(|v| v.ty == Type::Real).map(|v| v.vr).chain([TIME]).collect(),
+                    Class::Reals => info.variables.iter().filter(|v| v.ty == Type::Float64).map(|v| v.vr).chain([TIME]).collect(),
                     Class::Flags => info.variables.iter().filter(|v| v.ty == Type::Boolean).map(|v| v.vr).collect(),
                     Class::Unknowns => info.derivatives.iter().copied().chain(of(Causality::Output)).collect(),
                     Class::Knowns => info.states.iter().copied().chain(of(Causality::Input)).collect(),
@@ -526,7 +527,7 @@ impl Session<'_> {
         let required = [controller::U[0]];
         let (c, function) = unsafe {
             match kind {
-                Kind::Me => ((self.f.instantiate_me)(name_p, token_p, std::ptr::null(), false, logging_on, env_p, log), "fmi3InstantiateModelExchange"),
+                Kind::Me => ((self.f.instantiate_model_exchange)(name_p, token_p, std::ptr::null(), false, logging_on, env_p, log), "fmi3InstantiateModelExchange"),
                 Kind::Scheduled => (
                     (self.m.scheduled)(name_p, token_p, std::ptr::null(), false, logging_on, env_p, log, std::ptr::null(), std::ptr::null(), std::ptr::null()),
                     "fmi3InstantiateScheduledExecution",
@@ -534,7 +535,7 @@ impl Session<'_> {
                 Kind::Cs | Kind::CsEventMode | Kind::CsIntermediate => {
                     let event_mode = matches!(kind, Kind::CsEventMode);
                     let n = matches!(kind, Kind::CsIntermediate) as usize;
-                    let c = (self.f.instantiate_cs)(name_p, token_p, std::ptr::null(), false, logging_on, event_mode, false, required.as_ptr(), n, env_p, log, std::ptr::null());
+                    let c = (self.f.instantiate_co_simulation)(name_p, token_p, std::ptr::null(), false, logging_on, event_mode, false, required.as_ptr(), n, env_p, log, None);
                     (c, "fmi3InstantiateCoSimulation")
                 }
             }
@@ -562,7 +563,7 @@ impl Session<'_> {
                 let (me, event_mode_used) = (matches!(kind, Kind::Me), matches!(kind, Kind::CsEventMode));
                 self.shadows[i] = Some(Shadow { model, me, event_mode_used, state: Instantiated, env, errors_logged: true, clock: Some(false), times: Times::start(0.0, None), samples: None });
             }
-            None => unsafe { (self.f.free)(c) },
+            None => unsafe { (self.f.free_instance)(c) },
         }
     }
 
@@ -606,7 +607,7 @@ impl Session<'_> {
                 Op::Free(s) => {
                     let c = self.c(*s);
                     self.drop_states_of(c);
-                    (f.free)(c);
+                    (f.free_instance)(c);
                     self.calls += 1;
                     record("fmi3FreeInstance", OK);
                     self.slots[s % SLOTS] = std::ptr::null_mut();
@@ -614,7 +615,7 @@ impl Session<'_> {
                 }
                 Op::EnterInit { s, tolerance, start, stop } => {
                     let r = self.call(*s, "fmi3EnterInitializationMode", |c| {
-                        (f.enter_init)(c, tolerance.is_some(), tolerance.unwrap_or(f64::NAN), *start, stop.is_some(), stop.unwrap_or(f64::NAN))
+                        (f.enter_initialization_mode)(c, tolerance.is_some(), tolerance.unwrap_or(f64::NAN), *start, stop.is_some(), stop.unwrap_or(f64::NAN))
                     });
                     self.moves_on_ok(*s, r, InitializationMode);
                     if r == OK {
@@ -623,7 +624,7 @@ impl Session<'_> {
                     }
                 }
                 Op::ExitInit(s) => {
-                    let r = self.call(*s, "fmi3ExitInitializationMode", |c| (f.exit_init)(c));
+                    let r = self.call(*s, "fmi3ExitInitializationMode", |c| (f.exit_initialization_mode)(c));
                     // §3.2: Model Exchange goes to Event Mode; §4.2: Co-Simulation without event
                     // mode to Step Mode.
                     let to = if self.shadows[s % SLOTS].is_some_and(|sh| sh.me || sh.event_mode_used) { EventMode } else { StepMode };
@@ -760,7 +761,7 @@ impl Session<'_> {
                 }
                 Op::SetStates(s, x, n) => {
                     let n = self.nx(*s, *n);
-                    self.call(*s, "fmi3SetContinuousStates", |c| (f.set_states)(c, x.as_ptr(), n));
+                    self.call(*s, "fmi3SetContinuousStates", |c| (f.set_continuous_states)(c, x.as_ptr(), n));
                 }
                 Op::MeArrays(s, n) => {
                     let nx = self.nx(*s, *n);
@@ -803,7 +804,7 @@ impl Session<'_> {
                 Op::SetState(s, k) => {
                     let st = self.states[k % SLOTS];
                     let saved = self.saved[k % SLOTS].clone();
-                    let r = self.call(*s, "fmi3SetFMUState", |c| (f.set_state)(c, st));
+                    let r = self.call(*s, "fmi3SetFMUState", |c| (f.set_fmu_state)(c, st));
                     match (self.shadows[s % SLOTS], saved) {
                         (Some(sh), Some(saved)) => {
                             let fits = fits(&saved.shadow, &sh);
@@ -824,7 +825,7 @@ impl Session<'_> {
                 Op::StateRoundTrip(s, k, x) => self.state_round_trip(*s, *k, *x),
                 Op::DeserializeGarbage(s, bytes) => {
                     let mut out = std::ptr::null_mut();
-                    let r = self.call(*s, "fmi3DeserializeFMUState", |c| (f.deserialize)(c, bytes.as_ptr(), bytes.len(), &mut out));
+                    let r = self.call(*s, "fmi3DeserializeFMUState", |c| (f.deserialize_fmu_state)(c, bytes.as_ptr(), bytes.len(), &mut out));
                     assert!(r == ERROR && out.is_null(), "random bytes were taken for an FMU state");
                 }
                 Op::Derivative { s, adjoint, unknowns, knowns, seed, n_seed, n_sensitivity } => {
@@ -833,7 +834,7 @@ impl Session<'_> {
                     let (seed_len, out_len) = if *adjoint { (nu, nk) } else { (nk, nu) };
                     let mut out = [0.0; 5];
                     let (ns, no) = (off(seed_len, *n_seed), off(out_len, *n_sensitivity));
-                    let (name, g) = if *adjoint { ("fmi3GetAdjointDerivative", f.adjoint) } else { ("fmi3GetDirectionalDerivative", f.directional) };
+                    let (name, g) = if *adjoint { ("fmi3GetAdjointDerivative", f.get_adjoint_derivative) } else { ("fmi3GetDirectionalDerivative", f.get_directional_derivative) };
                     let r = self.call(*s, name, |c| g(c, unknowns.as_ptr(), nu, knowns.as_ptr(), nk, seed.as_ptr(), ns, out.as_mut_ptr(), no));
                     assert!((ns == seed_len && no == out_len) || r == ERROR, "{name}: nSeed {ns}, nSensitivity {no} accepted for {nu} unknowns, {nk} knowns");
                 }
@@ -894,16 +895,16 @@ impl Session<'_> {
                     let (mut x, mut b, mut t) = (0.0, false, 0.0);
                     let status = match k {
                         0 => (f.do_step)(n, 0.0, 1.0, true, &mut b, &mut b, &mut b, &mut t),
-                        1 => (f.exit_init)(n),
+                        1 => (f.exit_initialization_mode)(n),
                         2 => (f.get_float64)(n, std::ptr::null(), 5, std::ptr::null_mut(), 5),
-                        3 => (f.set_state)(n, std::ptr::null_mut()),
+                        3 => (f.set_fmu_state)(n, std::ptr::null_mut()),
                         4 => (m.reset)(n),
-                        5 => (f.get_interval)(n, &controller::SAMPLE_CLOCK, 1, &mut x, &mut 0),
+                        5 => (f.get_interval_decimal)(n, &controller::SAMPLE_CLOCK, 1, &mut x, &mut 0),
                         6 => {
-                            (f.free)(n);
+                            (f.free_instance)(n);
                             ERROR
                         }
-                        _ => (f.free_state)(n, std::ptr::null_mut()),
+                        _ => (f.free_fmu_state)(n, std::ptr::null_mut()),
                     };
                     self.calls += 1;
                     record("NULL instance", status);
@@ -951,7 +952,7 @@ impl Session<'_> {
                 }
                 2 => {
                     let (mut interval, mut qualifier) = (vec![f64::NAN; n], vec![0; n]);
-                    let r = self.call(s, "fmi3GetIntervalDecimal", |c| (f.get_interval)(c, vrs.as_ptr(), n, interval.as_mut_ptr(), qualifier.as_mut_ptr()));
+                    let r = self.call(s, "fmi3GetIntervalDecimal", |c| (f.get_interval_decimal)(c, vrs.as_ptr(), n, interval.as_mut_ptr(), qualifier.as_mut_ptr()));
                     assert!(r == ERROR || is_clock(sh), "fmi3GetIntervalDecimal of {vrs:?} on {sh:?}");
                     if r == OK && n > 0 {
                         // The interval is the parameter sample_period (issue 9).
@@ -982,10 +983,10 @@ impl Session<'_> {
     /// judgement (serializing is allowed in every state; used only where it must work).
     fn bytes_of(&mut self, s: usize, st: *mut c_void) -> Vec<u8> {
         let mut n = 0usize;
-        let r = self.call(s, "fmi3SerializedFMUStateSize", |c| unsafe { (self.f.state_size)(c, st, &mut n) });
+        let r = self.call(s, "fmi3SerializedFMUStateSize", |c| unsafe { (self.f.serialized_fmu_state_size)(c, st, &mut n) });
         assert_eq!(r, OK, "the size of a live state");
         let mut b = vec![0u8; n];
-        let r = self.call(s, "fmi3SerializeFMUState", |c| unsafe { (self.f.serialize)(c, st, b.as_mut_ptr(), n) });
+        let r = self.call(s, "fmi3SerializeFMUState", |c| unsafe { (self.f.serialize_fmu_state)(c, st, b.as_mut_ptr(), n) });
         assert_eq!(r, OK, "serializing a state whose size was given");
         b
     }
@@ -997,7 +998,7 @@ impl Session<'_> {
             self.free_state(i);
         }
         let mut st = self.states[i];
-        let r = self.call(s, "fmi3GetFMUState", |c| unsafe { (self.f.get_state)(c, &mut st) });
+        let r = self.call(s, "fmi3GetFMUState", |c| unsafe { (self.f.get_fmu_state)(c, &mut st) });
         self.states[i] = st;
         if r == OK {
             let shadow = self.shadows[i].expect("fmi3GetFMUState worked on a NULL instance");
@@ -1016,11 +1017,11 @@ impl Session<'_> {
         let sh = self.shadow(s).unwrap();
         (sh.state, sh.clock, sh.times, sh.samples) = (saved.shadow.state, saved.shadow.clock, saved.shadow.times, saved.shadow.samples);
         let mut again = std::ptr::null_mut();
-        let r = self.call(s, "fmi3GetFMUState", |c| unsafe { (self.f.get_state)(c, &mut again) });
+        let r = self.call(s, "fmi3GetFMUState", |c| unsafe { (self.f.get_fmu_state)(c, &mut again) });
         assert_eq!(r, OK);
         let bytes = self.bytes_of(s, again);
         let c = self.c(s);
-        let r = unsafe { (self.f.free_state)(c, &mut again) };
+        let r = unsafe { (self.f.free_fmu_state)(c, &mut again) };
         self.calls += 1;
         record("fmi3FreeFMUState", r);
         assert!(bytes == saved.bytes, "the restored instance does not save what was saved ({:?})", saved.shadow);
@@ -1034,7 +1035,7 @@ impl Session<'_> {
         use fmu_core::variables::{Causality, Type};
         let sh = self.shadows[s % SLOTS]?;
         let info = by_identifier(IDS[sh.model as usize]).unwrap();
-        let reals: Vec<u32> = info.variables.iter().filter(|v| (v.ty == Type::Real && matches!(v.causality, Causality::Input | Causality::Parameter)) || info.states.contains(&v.vr))
+        let reals: Vec<u32> = info.variables.iter().filter(|v| (v.ty == Type::Float64 && matches!(v.causality, Causality::Input | Causality::Parameter)) || info.states.contains(&v.vr))
             .map(|v| v.vr).chain([TIME]).collect();
         let flags: Vec<u32> = info.variables.iter().filter(|v| v.ty == Type::Boolean).map(|v| v.vr).collect();
         let (mut x, mut b) = (vec![0.0; reals.len()], vec![0u8; flags.len()]);
@@ -1097,7 +1098,7 @@ impl Session<'_> {
         };
         self.apply(&perturb);
         let st = self.states[i];
-        let r = self.call(s, "fmi3SetFMUState", |c| unsafe { (self.f.set_state)(c, st) });
+        let r = self.call(s, "fmi3SetFMUState", |c| unsafe { (self.f.set_fmu_state)(c, st) });
         assert_eq!(r, OK, "setting the instance's own state back");
         self.restored(s, &saved);
         if let Some(after) = self.observe(s) {
@@ -1115,7 +1116,7 @@ impl Session<'_> {
         let bytes = self.bytes_of(s, self.states[k % SLOTS]);
         assert!(bytes == saved.bytes, "the same state serializes to other bytes");
         let mut out = std::ptr::null_mut();
-        let d = self.call(s, "fmi3DeserializeFMUState", |c| unsafe { (f.deserialize)(c, bytes.as_ptr(), bytes.len(), &mut out) });
+        let d = self.call(s, "fmi3DeserializeFMUState", |c| unsafe { (f.deserialize_fmu_state)(c, bytes.as_ptr(), bytes.len(), &mut out) });
         let Some(sh) = self.shadows[s % SLOTS] else { return };
         let fits = fits(&saved.shadow, &sh);
         assert_eq!(d == OK, fits, "deserializing the bytes of a state of {:?} on {sh:?}: {:?}", saved.shadow, sh.env.map(messages).and_then(|m| m.last().cloned()));
@@ -1124,12 +1125,12 @@ impl Session<'_> {
         }
         assert!(self.bytes_of(s, out) == saved.bytes, "a deserialized state serializes to other bytes");
         if set {
-            let r = self.call(s, "fmi3SetFMUState", |c| unsafe { (f.set_state)(c, out) });
+            let r = self.call(s, "fmi3SetFMUState", |c| unsafe { (f.set_fmu_state)(c, out) });
             assert_eq!(r, OK, "setting a deserialized state of the same model and interface");
             self.restored(s, &saved);
         }
         let c = self.c(s);
-        let r = unsafe { (f.free_state)(c, &mut out) };
+        let r = unsafe { (f.free_fmu_state)(c, &mut out) };
         self.calls += 1;
         record("fmi3FreeFMUState", r);
         assert_eq!(r, OK);
@@ -1139,7 +1140,7 @@ impl Session<'_> {
         let owner = self.saved[i].as_ref().expect("a state without an owner").owner;
         let s = self.slots.iter().position(|&c| c == owner).expect("the owner of a live state is alive");
         let mut st = self.states[i];
-        let r = self.call(s, "fmi3FreeFMUState", |c| unsafe { (self.f.free_state)(c, &mut st) });
+        let r = self.call(s, "fmi3FreeFMUState", |c| unsafe { (self.f.free_fmu_state)(c, &mut st) });
         assert_eq!(r, OK, "freeing a live state through its owner");
         assert!(st.is_null(), "fmi3FreeFMUState sets the pointer to NULL");
         self.states[i] = st;
@@ -1159,7 +1160,7 @@ impl Session<'_> {
         for i in 0..SLOTS {
             let c = self.slots[i];
             self.drop_states_of(c);
-            unsafe { (self.f.free)(c) };
+            unsafe { (self.f.free_instance)(c) };
         }
         assert!(self.states.iter().all(|s| s.is_null()), "a state outlived its instance");
         self.calls

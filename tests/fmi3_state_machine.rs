@@ -20,11 +20,11 @@ fn instance_in(fmi3: &Fmi3, m: &Subject, me: bool, events: bool, s: S, env: usiz
         if s == Instantiated {
             return c;
         }
-        assert_eq!((fmi3.enter_init)(c, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!((fmi3.enter_initialization_mode)(c, false, 0.0, 0.0, false, 0.0), OK);
         if s == InitializationMode {
             return c;
         }
-        assert_eq!((fmi3.exit_init)(c), OK);
+        assert_eq!((fmi3.exit_initialization_mode)(c), OK);
         match s {
             ContinuousTimeMode => assert_eq!((fmi3.enter_continuous_time_mode)(c), OK),
             StepMode if events => {
@@ -141,7 +141,7 @@ fn calls(m: &Subject) -> Vec<(&'static str, Call)> {
             let (mut a, mut b, mut e, mut t) = (false, false, false, 0.0);
             let get: unsafe extern "C" fn(Component, *const u32, usize, *mut f64, usize) -> c_int = lib().get("fmi3GetFloat64");
             let mut now = 0.0;
-            get(c, &fmu_core::fmi3::description::TIME, 1, &mut now, 1);
+            get(c, &aero_models::helicopter::INFO.time, 1, &mut now, 1);
             f(c, now, 1e-3, true, &mut a, &mut b, &mut e, &mut t)
         }),
         call!("fmi3ActivateModelPartition", fn(u32, f64), |f, c| f(c, 1000, 0.0)),
@@ -169,7 +169,7 @@ fn with_state(c: Component, body: impl FnOnce(&mut *mut c_void) -> c_int) -> c_i
     let fmi3 = Fmi3::load();
     let mut s = std::ptr::null_mut();
     unsafe {
-        assert_eq!((fmi3.get_state)(c, &mut s), OK);
+        assert_eq!((fmi3.get_fmu_state)(c, &mut s), OK);
         let r = body(&mut s);
         free_state(c, s);
         r
@@ -241,7 +241,7 @@ fn every_fmi3_function_in_every_state_of_both_interfaces_and_both_models() {
                         assert_eq!(unsafe { terminate(c) }, ERROR, "{what}: not in Terminated after fmi3Error");
                         assert!(messages(env)[after..].iter().any(|msg| msg.2.contains("fmi3Terminate: not allowed in state Terminated")), "{what}");
                     }
-                    unsafe { (fmi3.free)(c) };
+                    unsafe { (fmi3.free_instance)(c) };
                     checked += 1;
                 }
             }
@@ -258,11 +258,11 @@ fn free_instance_works_in_every_state_and_null_is_ignored() {
         for (me, events, states) in [(false, false, &CS_STATES[..]), (false, true, &CS_EVENT_STATES[..]), (true, false, &ME_STATES[..])] {
             for &s in states {
                 let c = instance_in(&fmi3, &m, me, events, s, 0);
-                unsafe { (fmi3.free)(c) };
+                unsafe { (fmi3.free_instance)(c) };
             }
         }
     }
-    unsafe { (fmi3.free)(std::ptr::null_mut()) };
+    unsafe { (fmi3.free_instance)(std::ptr::null_mut()) };
 }
 
 /// Scheduled Execution is not declared: NULL, with the reason logged; required intermediate
@@ -281,10 +281,10 @@ fn what_the_fmus_do_not_declare_is_refused_at_instantiation() {
     let vr = [aero_models::helicopter::U1];
     let name = c"plant";
     let with_intermediate = unsafe {
-        (fmi3.instantiate_cs)(name.as_ptr(), token.as_ptr(), std::ptr::null(), false, false, false, false, vr.as_ptr(), 1, env as *mut c_void, Some(common::fmi3::record_log_message), std::ptr::null())
+        (fmi3.instantiate_co_simulation)(name.as_ptr(), token.as_ptr(), std::ptr::null(), false, false, false, false, vr.as_ptr(), 1, env as *mut c_void, Some(common::fmi3::record_log_message), None)
     };
     assert!(with_intermediate.is_null());
-    let bad_token = unsafe { (fmi3.instantiate_me)(name.as_ptr(), c"{0}".as_ptr(), std::ptr::null(), false, false, env as *mut c_void, Some(common::fmi3::record_log_message)) };
+    let bad_token = unsafe { (fmi3.instantiate_model_exchange)(name.as_ptr(), c"{0}".as_ptr(), std::ptr::null(), false, false, env as *mut c_void, Some(common::fmi3::record_log_message)) };
     assert!(bad_token.is_null());
     let msgs = messages(env);
     for text in ["fmi3InstantiateScheduledExecution: not provided", "requiredIntermediateVariables given", "unknown instantiationToken {0}"] {

@@ -9,7 +9,7 @@ const H: f64 = 1e-3;
 
 fn save(fmi: &Fmi, c: Component) -> *mut c_void {
     let mut s = std::ptr::null_mut();
-    assert_eq!(unsafe { (fmi.get_state)(c, &mut s) }, OK);
+    assert_eq!(unsafe { (fmi.get_fmu_state)(c, &mut s) }, OK);
     assert!(!s.is_null());
     s
 }
@@ -17,9 +17,9 @@ fn save(fmi: &Fmi, c: Component) -> *mut c_void {
 fn bytes(fmi: &Fmi, c: Component, s: *mut c_void) -> Vec<u8> {
     let mut n = 0;
     unsafe {
-        assert_eq!((fmi.state_size)(c, s, &mut n), OK);
+        assert_eq!((fmi.serialized_fmu_state_size)(c, s, &mut n), OK);
         let mut b = vec![0u8; n];
-        assert_eq!((fmi.serialize)(c, s, b.as_mut_ptr() as *mut _, n), OK);
+        assert_eq!((fmi.serialize_fmu_state)(c, s, b.as_mut_ptr() as *mut _, n), OK);
         b
     }
 }
@@ -40,8 +40,8 @@ fn save_restore_continues_bit_identically() {
     run(&mut lp, 1500);
     let first = lp.snapshot();
     unsafe {
-        assert_eq!((fmi.set_state)(lp.plant, sp), OK);
-        assert_eq!((fmi.set_state)(lp.ctrl, sc), OK);
+        assert_eq!((fmi.set_fmu_state)(lp.plant, sp), OK);
+        assert_eq!((fmi.set_fmu_state)(lp.ctrl, sc), OK);
     }
     lp.t = t_saved;
     run(&mut lp, 1500);
@@ -53,9 +53,9 @@ fn save_restore_continues_bit_identically() {
     for (c, b) in [(other.plant, &bp), (other.ctrl, &bc)] {
         let mut s = std::ptr::null_mut();
         unsafe {
-            assert_eq!((fmi.deserialize)(c, b.as_ptr() as *const _, b.len(), &mut s), OK);
-            assert_eq!((fmi.set_state)(c, s), OK);
-            assert_eq!((fmi.free_state)(c, &mut s), OK);
+            assert_eq!((fmi.deserialize_fmu_state)(c, b.as_ptr() as *const _, b.len(), &mut s), OK);
+            assert_eq!((fmi.set_fmu_state)(c, s), OK);
+            assert_eq!((fmi.free_fmu_state)(c, &mut s), OK);
             assert!(s.is_null(), "fmi2FreeFMUstate clears the pointer");
         }
     }
@@ -81,8 +81,8 @@ fn save_restore_continues_bit_identically() {
 
     unsafe {
         let (mut sp, mut sc) = (sp, sc);
-        assert_eq!((fmi.free_state)(lp.plant, &mut sp), OK);
-        assert_eq!((fmi.free_state)(lp.ctrl, &mut sc), OK);
+        assert_eq!((fmi.free_fmu_state)(lp.plant, &mut sp), OK);
+        assert_eq!((fmi.free_fmu_state)(lp.ctrl, &mut sc), OK);
     }
     lp.free();
     other.free();
@@ -99,9 +99,9 @@ fn child_continues_from_serialized_state() {
         let b = std::fs::read(dir.join(f)).unwrap();
         let mut s = std::ptr::null_mut();
         unsafe {
-            assert_eq!((fmi.deserialize)(c, b.as_ptr() as *const _, b.len(), &mut s), OK);
-            assert_eq!((fmi.set_state)(c, s), OK);
-            assert_eq!((fmi.free_state)(c, &mut s), OK);
+            assert_eq!((fmi.deserialize_fmu_state)(c, b.as_ptr() as *const _, b.len(), &mut s), OK);
+            assert_eq!((fmi.set_fmu_state)(c, s), OK);
+            assert_eq!((fmi.free_fmu_state)(c, &mut s), OK);
         }
     }
     lp.t = f64::from_bits(std::fs::read_to_string(dir.join("t")).unwrap().parse().unwrap());
@@ -118,15 +118,15 @@ fn get_state_reuses_the_state_it_is_handed() {
     let s = save(&fmi, lp.ctrl);
     run(&mut lp, 10);
     let mut again = s;
-    unsafe { assert_eq!((fmi.get_state)(lp.ctrl, &mut again), OK) };
+    unsafe { assert_eq!((fmi.get_fmu_state)(lp.ctrl, &mut again), OK) };
     assert_eq!(again, s, "the same object is refilled");
     let mut s = s;
     unsafe {
-        assert_eq!((fmi.free_state)(lp.ctrl, &mut s), OK);
+        assert_eq!((fmi.free_fmu_state)(lp.ctrl, &mut s), OK);
         let mut null: *mut c_void = std::ptr::null_mut();
-        assert_eq!((fmi.free_state)(lp.ctrl, &mut null), OK, "freeing NULL is a no-op");
-        assert_eq!((fmi.free_state)(lp.ctrl, std::ptr::null_mut()), OK);
-        assert_eq!((fmi.set_state)(lp.ctrl, std::ptr::null_mut()), ERROR);
+        assert_eq!((fmi.free_fmu_state)(lp.ctrl, &mut null), OK, "freeing NULL is a no-op");
+        assert_eq!((fmi.free_fmu_state)(lp.ctrl, std::ptr::null_mut()), OK);
+        assert_eq!((fmi.set_fmu_state)(lp.ctrl, std::ptr::null_mut()), ERROR);
     }
     lp.free();
 }
@@ -141,7 +141,7 @@ fn every_truncation_and_corruption_of_the_bytes_is_refused() {
     let before = lp.snapshot();
     let try_bytes = |b: &[u8], c: Component| {
         let mut s = std::ptr::null_mut();
-        let r = unsafe { (fmi.deserialize)(c, b.as_ptr() as *const _, b.len(), &mut s) };
+        let r = unsafe { (fmi.deserialize_fmu_state)(c, b.as_ptr() as *const _, b.len(), &mut s) };
         (r, s)
     };
     for n in 0..good.len() {
@@ -158,13 +158,13 @@ fn every_truncation_and_corruption_of_the_bytes_is_refused() {
     let sp = save(&fmi, lp.plant);
     let plant_bytes = bytes(&fmi, lp.plant, sp);
     assert_eq!(try_bytes(&plant_bytes, lp.ctrl).0, ERROR);
-    unsafe { assert_eq!((fmi.set_state)(lp.ctrl, sp), ERROR) };
+    unsafe { assert_eq!((fmi.set_fmu_state)(lp.ctrl, sp), ERROR) };
     assert_eq!(lp.snapshot(), before, "refused states change nothing");
     assert!(messages(205).iter().any(|m| m.2.contains("another model")));
     let (mut sp, mut sc) = (sp, sc);
     unsafe {
-        (fmi.free_state)(lp.plant, &mut sp);
-        (fmi.free_state)(lp.ctrl, &mut sc);
+        (fmi.free_fmu_state)(lp.plant, &mut sp);
+        (fmi.free_fmu_state)(lp.ctrl, &mut sc);
     }
     lp.free();
 }

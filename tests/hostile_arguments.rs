@@ -30,14 +30,14 @@ fn instantiate_without_callback_functions_returns_null() {
             assert!(c.is_null(), "{id} type {fmu_type}: functions = NULL must give NULL");
         }
         // A struct without a logger is allowed: the messages are dropped, the FMU works.
-        let cb = Callbacks { logger: None, allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: std::ptr::null_mut() };
+        let cb = Callbacks { logger: None, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() };
         let c = unsafe { (fmi.instantiate)(c"x".as_ptr(), CS, guid.as_ptr(), std::ptr::null(), &cb, 0, 1) };
         assert!(!c.is_null());
         fmi.initialize(c, 0.0);
         unsafe {
             assert_eq!((fmi.do_step)(c, 0.0, 1e-3, 1), OK);
             assert_eq!((fmi.do_step)(c, INF, 1e-3, 1), ERROR);
-            (fmi.free)(c);
+            (fmi.free_instance)(c);
         }
     }
 }
@@ -60,7 +60,7 @@ fn non_finite_communication_points_are_refused() {
             let mut t = f64::NAN;
             assert_eq!((fmi.get_real_status)(c, 2, &mut t), OK);
             assert_eq!(t, 1e-3);
-            (fmi.free)(c);
+            (fmi.free_instance)(c);
         }
     }
 }
@@ -76,7 +76,7 @@ fn steps_whose_end_time_is_not_representable_are_refused() {
         unsafe {
             assert_eq!((fmi.do_step)(c, 1e308, 1e308, 1), ERROR, "{id}: t + h = inf");
             last_message_names(env, "fmi2DoStep");
-            (fmi.free)(c);
+            (fmi.free_instance)(c);
         }
         // t + h rounds back to t: the step would not advance time.
         let c = fmi.instantiate_cs(id, env);
@@ -85,7 +85,7 @@ fn steps_whose_end_time_is_not_representable_are_refused() {
             assert_eq!((fmi.do_step)(c, 1e17, 1.0, 1), ERROR, "{id}: t + h = t");
             last_message_names(env, "fmi2DoStep");
             assert_eq!((fmi.do_step)(c, 1e17, 64.0, 1), OK, "{id}: a step the time can resolve works");
-            (fmi.free)(c);
+            (fmi.free_instance)(c);
         }
     }
 }
@@ -99,18 +99,18 @@ fn setup_experiment_refuses_non_finite_stop_times_and_tolerances() {
             let c = fmi.instantiate_as(id, env, interface);
             unsafe {
                 for stop in [INF, f64::NAN, -INF] {
-                    assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 1, stop), ERROR, "{id}: stopTime = {stop}");
+                    assert_eq!((fmi.setup_experiment)(c, 0, 0.0, 0.0, 1, stop), ERROR, "{id}: stopTime = {stop}");
                     last_message_names(env, "fmi2SetupExperiment");
                 }
                 for tol in [f64::NAN, INF, -1e-6, 0.0] {
-                    assert_eq!((fmi.setup)(c, 1, tol, 0.0, 0, 0.0), ERROR, "{id}: tolerance = {tol}");
+                    assert_eq!((fmi.setup_experiment)(c, 1, tol, 0.0, 0, 0.0), ERROR, "{id}: tolerance = {tol}");
                     last_message_names(env, "fmi2SetupExperiment");
                 }
                 // Undefined stop time and tolerance are not looked at.
-                assert_eq!((fmi.setup)(c, 0, f64::NAN, 0.0, 0, f64::NAN), OK);
-                assert_eq!((fmi.enter_init)(c), OK);
-                assert_eq!((fmi.exit_init)(c), OK);
-                (fmi.free)(c);
+                assert_eq!((fmi.setup_experiment)(c, 0, f64::NAN, 0.0, 0, f64::NAN), OK);
+                assert_eq!((fmi.enter_initialization_mode)(c), OK);
+                assert_eq!((fmi.exit_initialization_mode)(c), OK);
+                (fmi.free_instance)(c);
             }
         }
     }
@@ -138,7 +138,7 @@ fn a_sample_period_below_the_resolution_of_time_ends_the_simulation() {
     assert_eq!(info.next_event_time_defined, 1);
     assert!(info.next_event_time > 1e6, "{info:?}");
     unsafe {
-        (fmi.free)(c);
-        (fmi.free)(c2);
+        (fmi.free_instance)(c);
+        (fmi.free_instance)(c2);
     }
 }

@@ -1,11 +1,11 @@
 //! The variable tables are the one source of truth; these tests keep them and the committed
 //! modelDescription files consistent.
 
-use fmu_core::fmi3::description::{self as fmi3, FIRST_EVENT_INDICATOR, TIME, event_indicator_vr, instantiation_token};
+use fmu_core::fmi3::description::{self as fmi3, event_indicator_vr, instantiation_token};
 use fmu_core::model_description::{guid, model_description};
 use aero_fmu::MODELS as ALL;
 use fmu_core::model::{DefaultExperiment, ModelInfo};
-use fmu_core::variables::{Causality, Dependencies, Initial, Type, Variability, Variable, unit};
+use fmu_core::variables::{Causality, Dependencies, Initial, Type, Variability, Variable};
 use std::collections::HashSet;
 use std::path::Path;
 
@@ -41,10 +41,14 @@ fn tables_are_dense_ordered_and_well_formed() {
             assert!(names.insert(v.name), "duplicate name {}", v.name);
             assert!(!v.description.is_empty(), "{} has no description", v.name);
             if let Some(u) = v.unit {
-                assert!(unit(u).is_some(), "unit {u} of {} is not defined", v.name);
+                assert!(info.units.iter().any(|d| d.name == u), "unit {u} of {} is not defined", v.name);
+            }
+            // A start value lies in the declared range, which both descriptions carry.
+            if let Some(x) = v.start {
+                assert_eq!(v.out_of_range(x), None, "{}: the start value", v.name);
             }
             if let Some(d) = v.display_unit {
-                let u = unit(v.unit.expect("display unit needs a unit")).unwrap();
+                let u = info.units.iter().find(|d| Some(d.name) == v.unit).expect("display unit needs a declared unit");
                 assert!(u.display.iter().any(|(n, _)| *n == d), "display unit {d} of {}", v.name);
             }
             // FMI 2.0 §2.2.7: which combinations need or forbid a start value.
@@ -190,7 +194,8 @@ fn fmi3_variables_and_structure_refer_to_each_other() {
         // The table, time, the clock and the event indicators, nothing else.
         let clock = info.clock.as_ref().map(|c| c.vr);
         assert_eq!(declared.len(), info.variables.len() + 1 + clock.iter().count() + info.event_indicators);
-        for reserved in [TIME].into_iter().chain(clock).chain((0..info.event_indicators).map(event_indicator_vr)) {
+        let indicator = |k| event_indicator_vr(info, k);
+        for reserved in [info.time].into_iter().chain(clock).chain((0..info.event_indicators).map(indicator)) {
             assert!(reserved as usize >= info.variables.len() && info.variable(reserved).is_none(), "{reserved} collides with the table");
             assert!(unique.contains(&reserved));
         }
@@ -199,15 +204,16 @@ fn fmi3_variables_and_structure_refer_to_each_other() {
                 assert!(unique.contains(&vr), "{}: {element} {vr} is not a variable", info.model_identifier);
             }
         }
-        assert_eq!(value_references(structure, "EventIndicator"), (0..info.event_indicators).map(event_indicator_vr).collect::<Vec<_>>());
+        assert_eq!(value_references(structure, "EventIndicator"), (0..info.event_indicators).map(indicator).collect::<Vec<_>>());
         assert_eq!(value_references(structure, "ContinuousStateDerivative"), info.derivatives);
         let outputs: Vec<u32> = info.variables.iter().filter(|v| v.causality == Causality::Output).map(|v| v.vr).collect();
         assert_eq!(value_references(structure, "Output"), outputs);
         // Exactly one independent variable: time.
         assert_eq!(xml.matches("causality=\"independent\"").count(), 1);
-        assert!(xml.contains(&format!("<Float64 name=\"time\" valueReference=\"{TIME}\"")));
+        assert!(xml.contains(&format!("<Float64 name=\"time\" valueReference=\"{}\"", info.time)));
     }
-    assert_eq!(FIRST_EVENT_INDICATOR, event_indicator_vr(0));
+    // The three models share the reserved references, which tests/fmi3_random_calls.rs relies on.
+    assert!(ALL.iter().all(|m| m.time == ALL[0].time && m.first_event_indicator == ALL[0].first_event_indicator));
 }
 
 #[test]
@@ -256,7 +262,29 @@ fn time_dependence_is_declared_where_the_reference_enters() {
         assert_eq!(v.depends_on_time, on_reference, "{}", v.name);
     }
     let xml = fmi3::model_description(&aero_models::controller::INFO);
-    assert!(xml.contains(&format!("<Output valueReference=\"{}\" dependencies=\"4 {TIME}\"/>", REF[0])), "pitch_ref depends on time");
+    assert!(xml.contains(&format!("<Output valueReference=\"{}\" dependencies=\"4 {}\"/>", REF[0], aero_models::controller::INFO.time)), "pitch_ref depends on time");
     // FMI 2.0 has no variable for time: its list stays the inputs'.
     assert!(!model_description(&aero_models::controller::INFO).contains("1001"));
+}
+
+/// Every declared min and max is in both descriptions, on its own variable's element.
+#[test]
+fn declared_ranges_are_in_both_descriptions() {
+    let mut ranged = 0;
+    for info in ALL {
+        let (v2, v3) = (model_description(info), fmi3::model_description(info));
+        for v in info.variables.iter().filter(|v| v.min.is_some() || v.max.is_some()) {
+            ranged += 1;
+            let element2 = v2.split(&format!("<ScalarVariable name=\"{}\"", v.name)).nth(1).unwrap().split("</ScalarVariable>").next().unwrap();
+            let element3 = v3.split(&format!(" name=\"{}\" valueReference=", v.name)).nth(1).unwrap().split("/>").next().unwrap();
+            for (attribute, bound) in [("min", v.min), ("max", v.max)] {
+                if let Some(x) = bound {
+                    let text = format!("{attribute}=\"{}\"", fmu_core::model_description::real_text(x));
+                    assert!(element2.contains(&text), "{}: FMI 2.0 {} lacks {text}", info.model_identifier, v.name);
+                    assert!(element3.contains(&text), "{}: FMI 3.0 {} lacks {text}", info.model_identifier, v.name);
+                }
+            }
+        }
+    }
+    assert!(ranged >= 30, "only {ranged} ranged variables");
 }

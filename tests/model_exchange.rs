@@ -5,37 +5,8 @@
 mod common;
 use aero_models::{controller, helicopter};
 use common::*;
+use fmu_import::fmi2;
 use std::ffi::{c_int, c_void};
-
-struct Me {
-    enter_ct: unsafe extern "C" fn(Component) -> c_int,
-    enter_event: unsafe extern "C" fn(Component) -> c_int,
-    set_states: unsafe extern "C" fn(Component, *const f64, usize) -> c_int,
-    get_states: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
-    derivatives: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
-    indicators: unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
-    set_time: unsafe extern "C" fn(Component, f64) -> c_int,
-    new_discrete: unsafe extern "C" fn(Component, *mut EventInfo) -> c_int,
-    directional: unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int,
-}
-
-impl Me {
-    fn load(lib: &Library) -> Me {
-        unsafe {
-            Me {
-                enter_ct: lib.get("fmi2EnterContinuousTimeMode"),
-                enter_event: lib.get("fmi2EnterEventMode"),
-                set_states: lib.get("fmi2SetContinuousStates"),
-                get_states: lib.get("fmi2GetContinuousStates"),
-                derivatives: lib.get("fmi2GetDerivatives"),
-                indicators: lib.get("fmi2GetEventIndicators"),
-                set_time: lib.get("fmi2SetTime"),
-                new_discrete: lib.get("fmi2NewDiscreteStates"),
-                directional: lib.get("fmi2GetDirectionalDerivative"),
-            }
-        }
-    }
-}
 
 /// xorshift64*: reproducible random numbers without another dependency.
 struct Rng(u64);
@@ -57,7 +28,7 @@ impl Rng {
 #[test]
 fn plant_jacobian_matches_central_differences() {
     let fmi = Fmi::load();
-    let me = Me::load(&fmi.lib);
+    let me: &fmi2::Functions = &fmi;
     let mut rng = Rng(0x9E3779B97F4A7C15);
     let [v1, v2] = helicopter::MOTOR_VOLTAGE;
     let unknowns = [helicopter::DER[0], helicopter::DER[1], helicopter::DER[2], helicopter::DER[3], helicopter::DER[4], helicopter::DER[5], helicopter::PITCH, helicopter::YAW, v1];
@@ -71,7 +42,7 @@ fn plant_jacobian_matches_central_differences() {
         let printed = case % 2 == 1;
         let effects = case % 4 >= 2;
         unsafe {
-            assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!((fmi.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
             // Random physical parameters around the defaults, both forms of φ2.
             for vr in [helicopter::M, helicopter::L_CM, helicopter::I_P, helicopter::I_Y, helicopter::D_VP, helicopter::D_VY, helicopter::K_PP, helicopter::K_PY, helicopter::K_YP, helicopter::K_YY] {
                 let v = fmi.get_start(vr);
@@ -92,9 +63,9 @@ fn plant_jacobian_matches_central_differences() {
                 assert_eq!(fmi.set(c, helicopter::COULOMB_SMOOTHING_VELOCITY, rng.uniform(0.05, 0.5)), OK);
             }
             assert_eq!((fmi.set_boolean)(c, &helicopter::PHI2_PRINTED, 1, &(printed as c_int)), OK);
-            assert_eq!((fmi.enter_init)(c), OK);
-            assert_eq!((fmi.exit_init)(c), OK);
-            assert_eq!((me.enter_ct)(c), OK);
+            assert_eq!((fmi.enter_initialization_mode)(c), OK);
+            assert_eq!((fmi.exit_initialization_mode)(c), OK);
+            assert_eq!((me.enter_continuous_time_mode)(c), OK);
         }
         // Rates near 0 half the time, where the friction's slope is largest.
         let rate = |rng: &mut Rng| if rng.uniform(0.0, 1.0) < 0.5 { rng.uniform(-0.3, 0.3) } else { rng.uniform(-2.0, 2.0) };
@@ -104,9 +75,9 @@ fn plant_jacobian_matches_central_differences() {
         let eval = |p: &[f64; NK]| -> [f64; NU] {
             let mut d = [0.0; 6];
             unsafe {
-                assert_eq!((me.set_states)(c, p.as_ptr(), 6), OK);
+                assert_eq!((me.set_continuous_states)(c, p.as_ptr(), 6), OK);
                 assert_eq!((fmi.set_real)(c, [helicopter::U1, helicopter::U2].as_ptr(), 2, p[6..].as_ptr()), OK);
-                assert_eq!((me.derivatives)(c, d.as_mut_ptr(), 6), OK);
+                assert_eq!((me.get_derivatives)(c, d.as_mut_ptr(), 6), OK);
             }
             [d[0], d[1], d[2], d[3], d[4], d[5], p[0], p[1], fmi.get(c, v1)]
         };
@@ -115,7 +86,7 @@ fn plant_jacobian_matches_central_differences() {
         for (j, &known) in knowns.iter().enumerate() {
             let mut column = [0.0; NU];
             unsafe {
-                assert_eq!((me.directional)(c, unknowns.as_ptr(), NU, &known, 1, &1.0, column.as_mut_ptr()), OK);
+                assert_eq!((me.get_directional_derivative)(c, unknowns.as_ptr(), NU, &known, 1, &1.0, column.as_mut_ptr()), OK);
             }
             let h = 1e-6 * point[j].abs().max(1.0);
             let (mut plus, mut minus) = (point, point);
@@ -132,7 +103,7 @@ fn plant_jacobian_matches_central_differences() {
                 assert!(err < 1e-6, "case {case}: d{}/d{} = {} analytic vs {fd} central difference", unknowns[i], known, column[i]);
             }
         }
-        unsafe { (fmi.free)(c) };
+        unsafe { (fmi.free_instance)(c) };
     }
     assert!(lagged > 20 && direct > 20, "both lag branches compared: {lagged} lagged, {direct} direct motors");
     eprintln!("largest relative difference analytic vs central differences: {worst:e}");
@@ -160,7 +131,7 @@ enum Drive {
 fn controller_partials_match_central_differences() {
     use fmu_core::variables::{Causality, Dependencies};
     let fmi = Fmi::load();
-    let me = Me::load(&fmi.lib);
+    let me: &fmi2::Functions = &fmi;
     let table = &controller::VARIABLES;
     let start = |vr: u32| table[vr as usize].start.unwrap();
     let unknowns: Vec<u32> = table.iter().filter(|v| v.causality == Causality::Output || v.derivative_of.is_some()).map(|v| v.vr).collect();
@@ -181,8 +152,8 @@ fn controller_partials_match_central_differences() {
                 };
                 let me_states = matches!(drive, Drive::Sampled | Drive::Continuous);
                 unsafe {
-                    assert_eq!((fmi.setup)(c, 0, 0.0, rng.uniform(0.0, 50.0), 0, 0.0), OK);
-                    assert_eq!((fmi.enter_init)(c), OK);
+                    assert_eq!((fmi.setup_experiment)(c, 0, 0.0, rng.uniform(0.0, 50.0), 0, 0.0), OK);
+                    assert_eq!((fmi.enter_initialization_mode)(c), OK);
                     let mut parameters = vec![
                         (controller::SAMPLE_PERIOD, if drive == Drive::Continuous { 0.0 } else { 1e-3 }),
                         (controller::L[0], l),
@@ -204,12 +175,12 @@ fn controller_partials_match_central_differences() {
                         assert_eq!((fmi.set_boolean)(c, &vr, 1, &(flag as c_int)), OK);
                     }
                     if drive != Drive::Initialization {
-                        assert_eq!((fmi.exit_init)(c), OK);
+                        assert_eq!((fmi.exit_initialization_mode)(c), OK);
                     }
                     if me_states {
                         let mut info = EventInfo::default();
-                        assert_eq!((me.new_discrete)(c, &mut info), OK);
-                        assert_eq!((me.enter_ct)(c), OK);
+                        assert_eq!((me.new_discrete_states)(c, &mut info), OK);
+                        assert_eq!((me.enter_continuous_time_mode)(c), OK);
                     }
                 }
                 // The operating point: the inputs, then (Model Exchange) the states, the
@@ -239,7 +210,7 @@ fn controller_partials_match_central_differences() {
                     unsafe {
                         assert_eq!((fmi.set_real)(c, inputs.as_ptr(), inputs.len(), p.as_ptr()), OK);
                         if me_states {
-                            assert_eq!((me.set_states)(c, p[inputs.len()..].as_ptr(), 11), OK);
+                            assert_eq!((me.set_continuous_states)(c, p[inputs.len()..].as_ptr(), 11), OK);
                         }
                         assert_eq!((fmi.get_real)(c, unknowns.as_ptr(), n, f.as_mut_ptr()), OK);
                     }
@@ -256,7 +227,7 @@ fn controller_partials_match_central_differences() {
                     let f0 = eval(&point);
                     let mut column = vec![0.0; n];
                     unsafe {
-                        assert_eq!((me.directional)(c, unknowns.as_ptr(), n, &known, 1, &1.0, column.as_mut_ptr()), OK);
+                        assert_eq!((me.get_directional_derivative)(c, unknowns.as_ptr(), n, &known, 1, &1.0, column.as_mut_ptr()), OK);
                     }
                     let h = 1e-6 * point[j].abs().max(1.0);
                     let (mut plus, mut minus) = (point.clone(), point.clone());
@@ -291,7 +262,7 @@ fn controller_partials_match_central_differences() {
                         assert!(err < 1e-6, "{what} = {} analytic vs {reference} finite difference", column[i]);
                     }
                 }
-                unsafe { (fmi.free)(c) };
+                unsafe { (fmi.free_instance)(c) };
             }
         }
     }
@@ -303,7 +274,7 @@ fn controller_partials_match_central_differences() {
 #[test]
 fn directional_derivative_refuses_what_it_cannot_answer() {
     let fmi = Fmi::load();
-    let me = Me::load(&fmi.lib);
+    let me: &fmi2::Functions = &fmi;
     let p = fmi.instantiate_me("Helicopter2DOF", 501);
     let c = fmi.instantiate_me("QuantizedAdaptiveController", 501);
     fmi.initialize(p, 0.0);
@@ -311,14 +282,14 @@ fn directional_derivative_refuses_what_it_cannot_answer() {
     let mut out = 0.0;
     unsafe {
         // A parameter is no known, an input no unknown, and dvKnown must be finite.
-        assert_eq!((me.directional)(p, &helicopter::DER[2], 1, &helicopter::M, 1, &1.0, &mut out), ERROR);
-        assert_eq!((me.directional)(p, &helicopter::DER[2], 1, &helicopter::U1, 1, &f64::NAN, &mut out), ERROR);
-        assert_eq!((me.directional)(c, &controller::U[0], 1, &controller::C[0], 1, &1.0, &mut out), ERROR);
-        assert_eq!((me.directional)(c, &controller::PITCH, 1, &controller::YAW, 1, &1.0, &mut out), ERROR);
-        assert_eq!((me.directional)(c, &controller::U[0], 1, &controller::PITCH, 1, &f64::INFINITY, &mut out), ERROR);
-        assert_eq!((me.directional)(c, &controller::DER[0], 1, &controller::HAT[0], 1, &1.0, &mut out), OK);
-        (fmi.free)(p);
-        (fmi.free)(c);
+        assert_eq!((me.get_directional_derivative)(p, &helicopter::DER[2], 1, &helicopter::M, 1, &1.0, &mut out), ERROR);
+        assert_eq!((me.get_directional_derivative)(p, &helicopter::DER[2], 1, &helicopter::U1, 1, &f64::NAN, &mut out), ERROR);
+        assert_eq!((me.get_directional_derivative)(c, &controller::U[0], 1, &controller::C[0], 1, &1.0, &mut out), ERROR);
+        assert_eq!((me.get_directional_derivative)(c, &controller::PITCH, 1, &controller::YAW, 1, &1.0, &mut out), ERROR);
+        assert_eq!((me.get_directional_derivative)(c, &controller::U[0], 1, &controller::PITCH, 1, &f64::INFINITY, &mut out), ERROR);
+        assert_eq!((me.get_directional_derivative)(c, &controller::DER[0], 1, &controller::HAT[0], 1, &1.0, &mut out), OK);
+        (fmi.free_instance)(p);
+        (fmi.free_instance)(c);
     }
     let msgs = messages(501);
     let refused = |vr: u32, known: u32| msgs.iter().any(|m| m.0 == ERROR && m.2.contains(&format!("no partial derivative of value reference {vr} with respect to {known}")));
@@ -330,15 +301,15 @@ fn directional_derivative_refuses_what_it_cannot_answer() {
 #[test]
 fn sampled_controller_announces_time_events_and_holds_its_output() {
     let fmi = Fmi::load();
-    let me = Me::load(&fmi.lib);
+    let me: &fmi2::Functions = &fmi;
     let c = fmi.instantiate_me("QuantizedAdaptiveController", 502);
     fmi.initialize(c, 0.0);
     let mut info = EventInfo::default();
     unsafe {
-        assert_eq!((me.new_discrete)(c, &mut info), OK);
+        assert_eq!((me.new_discrete_states)(c, &mut info), OK);
         assert_eq!(info.next_event_time_defined, 1);
         assert!((info.next_event_time - 1e-3).abs() < 1e-15, "{info:?}");
-        assert_eq!((me.enter_ct)(c), OK);
+        assert_eq!((me.enter_continuous_time_mode)(c), OK);
         let u0 = fmi.get(c, controller::U[0]);
         // Between samples the output is held although the inputs move.
         assert_eq!((me.set_time)(c, 0.5e-3), OK);
@@ -346,40 +317,40 @@ fn sampled_controller_announces_time_events_and_holds_its_output() {
         assert_eq!(fmi.get(c, controller::U[0]), u0);
         // At the sample, the new input is taken.
         assert_eq!((me.set_time)(c, 1e-3), OK);
-        assert_eq!((me.enter_event)(c), OK);
-        assert_eq!((me.new_discrete)(c, &mut info), OK);
+        assert_eq!((me.enter_event_mode)(c), OK);
+        assert_eq!((me.new_discrete_states)(c, &mut info), OK);
         assert!((info.next_event_time - 2e-3).abs() < 1e-15);
         assert_ne!(fmi.get(c, controller::U[0]), u0);
         let mut z = [0.0; 2];
-        assert_eq!((me.indicators)(c, z.as_mut_ptr(), 2), OK);
+        assert_eq!((me.get_event_indicators)(c, z.as_mut_ptr(), 2), OK);
         assert_eq!(z, [1.0, 1.0], "no state events in sampled mode");
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
 }
 
 #[test]
 fn continuous_controller_switches_levels_at_state_events_and_guards_against_storms() {
     let fmi = Fmi::load();
-    let me = Me::load(&fmi.lib);
+    let me: &fmi2::Functions = &fmi;
     let env = 503;
     let c = fmi.instantiate_me("QuantizedAdaptiveController", env);
     let parameters = [(controller::SAMPLE_PERIOD, 0.0), (controller::L[0], 1.0), (controller::L[1], 1.0), (controller::HYSTERESIS, 0.0), (controller::MAX_EVENT_RATE, 1e3)];
     fmi.initialize_with(c, 0.0, &parameters);
     unsafe {
         let mut info = EventInfo::default();
-        assert_eq!((me.new_discrete)(c, &mut info), OK);
+        assert_eq!((me.new_discrete_states)(c, &mut info), OK);
         assert_eq!(info.next_event_time_defined, 0);
-        assert_eq!((me.enter_ct)(c), OK);
+        assert_eq!((me.enter_continuous_time_mode)(c), OK);
         let q0 = fmi.get(c, controller::U[0]);
         // Move the pitch input until u1 leaves its cell: the indicator changes sign, q holds.
         let mut z = [0.0; 2];
-        assert_eq!((me.indicators)(c, z.as_mut_ptr(), 2), OK);
+        assert_eq!((me.get_event_indicators)(c, z.as_mut_ptr(), 2), OK);
         assert!(z[0] > 0.0);
         let mut pitch = 0.0;
         while z[0] > 0.0 {
             pitch -= 1e-4;
             assert_eq!(fmi.set(c, controller::PITCH, pitch), OK);
-            assert_eq!((me.indicators)(c, z.as_mut_ptr(), 2), OK);
+            assert_eq!((me.get_event_indicators)(c, z.as_mut_ptr(), 2), OK);
             assert_eq!(fmi.get(c, controller::U[0]), q0, "q changes only at events");
         }
         let mut switches = 0;
@@ -387,23 +358,23 @@ fn continuous_controller_switches_levels_at_state_events_and_guards_against_stor
         // Each event switches to the neighbouring level; going back and forth without time
         // passing is a storm, stopped at the end of the first block of 100 switches.
         for k in 0..300 {
-            assert_eq!((me.enter_event)(c), OK);
-            status = (me.new_discrete)(c, &mut info);
+            assert_eq!((me.enter_event_mode)(c), OK);
+            status = (me.new_discrete_states)(c, &mut info);
             if status != OK {
                 break;
             }
             switches += 1;
             let q = fmi.get(c, controller::U[0]);
             assert!((q - q0).abs() == 1.0 || q == q0, "one level at a time: {q0} -> {q}");
-            assert_eq!((me.enter_ct)(c), OK);
+            assert_eq!((me.enter_continuous_time_mode)(c), OK);
             pitch += if k % 2 == 0 { 2e-3 } else { -2e-3 };
             assert_eq!(fmi.set(c, controller::PITCH, pitch), OK);
-            let _ = (me.indicators)(c, z.as_mut_ptr(), 2);
+            let _ = (me.get_event_indicators)(c, z.as_mut_ptr(), 2);
         }
         assert_eq!(status, DISCARD, "the storm guard ends it");
         assert_eq!(info.terminate_simulation, 1);
         assert_eq!(switches, 99);
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
     assert!(messages(env).iter().any(|m| m.0 == DISCARD && m.2.contains("quantizer switches")), "{:?}", messages(env));
 }
@@ -411,7 +382,7 @@ fn continuous_controller_switches_levels_at_state_events_and_guards_against_stor
 #[test]
 fn model_exchange_state_round_trip_and_interface_mismatch() {
     let fmi = Fmi::load();
-    let me = Me::load(&fmi.lib);
+    let me: &fmi2::Functions = &fmi;
     let c = fmi.instantiate_me("QuantizedAdaptiveController", 504);
     let cs = fmi.instantiate_cs("QuantizedAdaptiveController", 504);
     fmi.initialize(c, 0.0);
@@ -419,32 +390,32 @@ fn model_exchange_state_round_trip_and_interface_mismatch() {
     let mut info = EventInfo::default();
     let mut s: *mut c_void = std::ptr::null_mut();
     unsafe {
-        assert_eq!((me.new_discrete)(c, &mut info), OK);
-        assert_eq!((me.enter_ct)(c), OK);
+        assert_eq!((me.new_discrete_states)(c, &mut info), OK);
+        assert_eq!((me.enter_continuous_time_mode)(c), OK);
         let x: Vec<f64> = (0..11).map(|i| 0.01 * (i + 1) as f64).collect();
-        assert_eq!((me.set_states)(c, x.as_ptr(), 11), OK);
-        assert_eq!((fmi.get_state)(c, &mut s), OK);
-        assert_eq!((me.set_states)(c, [0.5; 11].as_ptr(), 11), OK);
-        assert_eq!((fmi.set_state)(c, s), OK);
+        assert_eq!((me.set_continuous_states)(c, x.as_ptr(), 11), OK);
+        assert_eq!((fmi.get_fmu_state)(c, &mut s), OK);
+        assert_eq!((me.set_continuous_states)(c, [0.5; 11].as_ptr(), 11), OK);
+        assert_eq!((fmi.set_fmu_state)(c, s), OK);
         let mut back = [0.0; 11];
-        assert_eq!((me.get_states)(c, back.as_mut_ptr(), 11), OK);
+        assert_eq!((me.get_continuous_states)(c, back.as_mut_ptr(), 11), OK);
         assert_eq!(back.to_vec(), x);
         // A Model Exchange state does not fit a Co-Simulation instance ...
-        assert_eq!((fmi.set_state)(cs, s), ERROR);
+        assert_eq!((fmi.set_fmu_state)(cs, s), ERROR);
         // ... not even one saved before initialization, in a state both interfaces have.
         let (pm, pc) = (fmi.instantiate_me("Helicopter2DOF", 504), fmi.instantiate_cs("Helicopter2DOF", 504));
         let mut early: *mut c_void = std::ptr::null_mut();
-        assert_eq!((fmi.get_state)(pm, &mut early), OK);
-        assert_eq!((fmi.set_state)(pc, early), ERROR);
-        assert_eq!((fmi.set_state)(pm, early), OK);
-        (fmi.free_state)(pm, &mut early);
-        (fmi.free)(pm);
-        (fmi.free)(pc);
+        assert_eq!((fmi.get_fmu_state)(pm, &mut early), OK);
+        assert_eq!((fmi.set_fmu_state)(pc, early), ERROR);
+        assert_eq!((fmi.set_fmu_state)(pm, early), OK);
+        (fmi.free_fmu_state)(pm, &mut early);
+        (fmi.free_instance)(pm);
+        (fmi.free_instance)(pc);
         // Wrong lengths are refused.
-        assert_eq!((me.set_states)(c, x.as_ptr(), 10), ERROR);
-        assert_eq!((me.derivatives)(c, back.as_mut_ptr(), 12), ERROR);
-        (fmi.free_state)(c, &mut s);
-        (fmi.free)(c);
-        (fmi.free)(cs);
+        assert_eq!((me.set_continuous_states)(c, x.as_ptr(), 10), ERROR);
+        assert_eq!((me.get_derivatives)(c, back.as_mut_ptr(), 12), ERROR);
+        (fmi.free_fmu_state)(c, &mut s);
+        (fmi.free_instance)(c);
+        (fmi.free_instance)(cs);
     }
 }

@@ -58,7 +58,7 @@ fn motor_lag_step_response_and_its_pitch_acceleration() {
         assert!(worst.iter().all(|&e| e < 1e-9), "h = {h}: {worst:?}");
         // The tail motor has no lag and no voltage: its state stays at its start value.
         assert_eq!(fmi.get(c, heli::MOTOR_VOLTAGE[1]), 0.0);
-        unsafe { (fmi.free)(c) };
+        unsafe { (fmi.free_instance)(c) };
     }
 }
 
@@ -79,7 +79,7 @@ fn without_a_lag_the_thrust_follows_the_voltage() {
     assert_eq!([heli::MOTOR_VOLTAGE[0], heli::DER[4]].map(|vr| fmi.get(c, vr)), [3.0, 0.0]);
     let x3 = fmi.get(c, heli::PITCH_RATE);
     assert!((x3 - b * 10.0).abs() < 1e-12, "{x3}");
-    unsafe { (fmi.free)(c) };
+    unsafe { (fmi.free_instance)(c) };
 }
 
 /// The thrust map g(w) = (1 − ε) w + ε w|w|/V_ref, read from the rates' derivatives at rest,
@@ -110,7 +110,7 @@ fn thrust_map_is_the_documented_static_curve() {
                     let got = [fmi.get(c, heli::DER[2]), fmi.get(c, heli::DER[3])];
                     assert!(close(got[0], expected[0]) && close(got[1], expected[1]), "ε {eps}, V_ref {vref}, lagged {lagged}, motor {motor}, w {w}: {got:?} vs {expected:?}");
                     checked += 1;
-                    unsafe { (fmi.free)(c) };
+                    unsafe { (fmi.free_instance)(c) };
                 }
             }
         }
@@ -151,7 +151,7 @@ fn coulomb_friction_decays_as_the_closed_form() {
             for (f, vr) in [(fp, heli::PITCH_RATE), (fy, heli::YAW_RATE)] {
                 assert!(f == 0.0 || fmi.get(c, vr).abs() < 1e-6);
             }
-            unsafe { (fmi.free)(c) };
+            unsafe { (fmi.free_instance)(c) };
         }
     }
 }
@@ -172,12 +172,12 @@ fn effects_off_are_bit_identical_whatever_their_other_parameters() {
             step(&fmi, c, t, 1e-3);
             trace.push(fmi.reals(c, &heli::VARIABLES));
         }
-        unsafe { (fmi.free)(c) };
+        unsafe { (fmi.free_instance)(c) };
         trace
     };
     let defaults = run(&[]);
     let others = run(&[(heli::THRUST_REFERENCE_VOLTAGE, 7.0), (heli::COULOMB_SMOOTHING_VELOCITY, 3.0)]);
-    let index = |vr: u32| heli::VARIABLES.iter().filter(|v| v.ty == fmu_core::variables::Type::Real).position(|v| v.vr == vr).unwrap();
+    let index = |vr: u32| heli::VARIABLES.iter().filter(|v| v.ty == fmu_core::variables::Type::Float64).position(|v| v.vr == vr).unwrap();
     let (vref, ws) = (index(heli::THRUST_REFERENCE_VOLTAGE), index(heli::COULOMB_SMOOTHING_VELOCITY));
     for (a, b) in defaults.iter().zip(&others) {
         for (i, (x, y)) in a.iter().zip(b).enumerate() {
@@ -209,15 +209,15 @@ fn fmu_state_with_effects_continues_bit_identically() {
     };
     drive(0, 50);
     let mut state = std::ptr::null_mut();
-    assert_eq!(unsafe { (fmi.get_state)(c, &mut state) }, OK);
+    assert_eq!(unsafe { (fmi.get_fmu_state)(c, &mut state) }, OK);
     let mid = fmi.get(c, heli::MOTOR_VOLTAGE[0]);
     assert!(mid > 1.0, "the lag moved: v1 = {mid}");
     let first = drive(50, 100);
-    assert_eq!(unsafe { (fmi.set_state)(c, state) }, OK);
+    assert_eq!(unsafe { (fmi.set_fmu_state)(c, state) }, OK);
     assert_eq!(fmi.get(c, heli::MOTOR_VOLTAGE[0]), mid);
     assert_eq!(drive(50, 100), first);
     unsafe {
-        assert_eq!((fmi.free_state)(c, &mut state), OK);
-        (fmi.free)(c);
+        assert_eq!((fmi.free_fmu_state)(c, &mut state), OK);
+        (fmi.free_instance)(c);
     }
 }

@@ -213,7 +213,7 @@ impl Session<'_> {
                     // otherwise the recording logger with an environment of this instance's own.
                     self.next_env += 1;
                     let env = (*logger >= 2).then_some(self.next_env);
-                    let cb = Callbacks { logger: env.map(|_| record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: env.unwrap_or(0) as *mut c_void };
+                    let cb = Callbacks { logger: env.map(|_| record_logger()), allocate_memory: None, free_memory: None, step_finished: None, component_environment: env.unwrap_or(0) as *mut c_void };
                     let cbp = if *logger == 0 { std::ptr::null() } else { &cb as *const Callbacks };
                     let name = if *null_name { std::ptr::null() } else { c"random".as_ptr() };
                     let c = (f.instantiate)(name, *fmu_type, guid.as_ptr(), std::ptr::null(), cbp, 0, 0);
@@ -225,30 +225,30 @@ impl Session<'_> {
                             self.slots[i] = c;
                             self.shadows[i] = Some(Shadow { model: *model, interface: *fmu_type, state: Instantiated, env, errors_logged: true, times: Times::start(0.0, None) });
                         } else {
-                            (f.free)(c);
+                            (f.free_instance)(c);
                         }
                     }
                 }
                 Op::Free(s) => {
                     let c = self.c(*s);
                     self.drop_states_of(c);
-                    (f.free)(c);
+                    (f.free_instance)(c);
                     record("fmi2FreeInstance", OK);
                     self.slots[s % 6] = std::ptr::null_mut();
                     self.shadows[s % 6] = None;
                 }
                 Op::Setup(s, start, defined, stop) => {
-                    let r = self.call(*s, "fmi2SetupExperiment", |c| (f.setup)(c, 1, 1e-6, *start, *defined as c_int, *stop));
+                    let r = self.call(*s, "fmi2SetupExperiment", |c| (f.setup_experiment)(c, 1, 1e-6, *start, *defined as c_int, *stop));
                     if r == OK {
                         self.shadows[s % 6].as_mut().unwrap().times = Times::start(*start, defined.then_some(*stop));
                     }
                 }
                 Op::EnterInit(s) => {
-                    let r = self.call(*s, "fmi2EnterInitializationMode", |c| (f.enter_init)(c));
+                    let r = self.call(*s, "fmi2EnterInitializationMode", |c| (f.enter_initialization_mode)(c));
                     self.moves(*s, r, OK, InitializationMode);
                 }
                 Op::ExitInit(s) => {
-                    let r = self.call(*s, "fmi2ExitInitializationMode", |c| (f.exit_init)(c));
+                    let r = self.call(*s, "fmi2ExitInitializationMode", |c| (f.exit_initialization_mode)(c));
                     let to = self.running_state(*s);
                     self.moves(*s, r, OK, to);
                 }
@@ -304,7 +304,7 @@ impl Session<'_> {
                         self.free_state(i);
                     }
                     let mut st = self.states[i];
-                    let r = self.call(*s, "fmi2GetFMUstate", |c| (f.get_state)(c, &mut st));
+                    let r = self.call(*s, "fmi2GetFMUstate", |c| (f.get_fmu_state)(c, &mut st));
                     self.states[i] = st;
                     if r == OK {
                         let sh = self.shadows[i].expect("fmi2GetFMUstate worked on a NULL component");
@@ -315,7 +315,7 @@ impl Session<'_> {
                 Op::SetState(s, k) => {
                     // Only states that are alive: a freed one would be the importer's bug.
                     let (st, saved) = (self.states[k % 6], self.saved[k % 6]);
-                    let r = self.call(*s, "fmi2SetFMUstate", |c| (f.set_state)(c, st));
+                    let r = self.call(*s, "fmi2SetFMUstate", |c| (f.set_fmu_state)(c, st));
                     if let (Some(sh), Some(saved)) = (self.shadows[s % 6], saved) {
                         let fits = saved.model == sh.model && saved.interface == sh.interface;
                         assert_eq!(r == OK, fits, "fmi2SetFMUstate of a state of model {} / type {} on model {} / type {}: {:?}", saved.model, saved.interface, sh.model, sh.interface, sh.env.map(messages).and_then(|m| m.last().cloned()));
@@ -330,13 +330,13 @@ impl Session<'_> {
                 Op::SerializeRoundTrip(s, k) => {
                     let st = self.states[k % 6];
                     let mut n = 0usize;
-                    let r = self.call(*s, "fmi2SerializedFMUstateSize", |c| (f.state_size)(c, st, &mut n));
+                    let r = self.call(*s, "fmi2SerializedFMUstateSize", |c| (f.serialized_fmu_state_size)(c, st, &mut n));
                     if r == OK {
                         let mut b = vec![0u8; n];
-                        let w = self.call(*s, "fmi2SerializeFMUstate", |c| (f.serialize)(c, st, b.as_mut_ptr() as *mut c_char, n));
+                        let w = self.call(*s, "fmi2SerializeFMUstate", |c| (f.serialize_fmu_state)(c, st, b.as_mut_ptr() as *mut c_char, n));
                         assert_eq!(w, OK, "serializing a state whose size was given");
                         let mut out = std::ptr::null_mut();
-                        let d = self.call(*s, "fmi2DeSerializeFMUstate", |c| (f.deserialize)(c, b.as_ptr() as *const c_char, b.len(), &mut out));
+                        let d = self.call(*s, "fmi2DeSerializeFMUstate", |c| (f.deserialize_fmu_state)(c, b.as_ptr() as *const c_char, b.len(), &mut out));
                         let fits = match (self.shadows[s % 6], self.saved[k % 6]) {
                             (Some(sh), Some(saved)) => saved.model == sh.model && saved.interface == sh.interface,
                             _ => false,
@@ -344,13 +344,13 @@ impl Session<'_> {
                         assert_eq!(d == OK, fits, "deserializing bytes of a state of the same model and interface: {:?}", self.shadows[s % 6].and_then(|sh| sh.env).map(messages).and_then(|m| m.last().cloned()));
                         if !out.is_null() {
                             let c = self.c(*s);
-                            record("fmi2FreeFMUstate", (f.free_state)(c, &mut out));
+                            record("fmi2FreeFMUstate", (f.free_fmu_state)(c, &mut out));
                         }
                     }
                 }
                 Op::DeserializeGarbage(s, bytes) => {
                     let mut out = std::ptr::null_mut();
-                    let r = self.call(*s, "fmi2DeSerializeFMUstate", |c| (f.deserialize)(c, bytes.as_ptr() as *const c_char, bytes.len(), &mut out));
+                    let r = self.call(*s, "fmi2DeSerializeFMUstate", |c| (f.deserialize_fmu_state)(c, bytes.as_ptr() as *const c_char, bytes.len(), &mut out));
                     assert!(r == ERROR && out.is_null(), "random bytes were taken for an FMU state");
                 }
                 Op::Status(s, kind) => {
@@ -381,11 +381,11 @@ impl Session<'_> {
                     let n = std::ptr::null_mut();
                     let status = match k {
                         0 => (f.do_step)(n, 0.0, 1.0, 0),
-                        1 => (f.exit_init)(n),
+                        1 => (f.exit_initialization_mode)(n),
                         2 => (f.get_real)(n, std::ptr::null(), 5, std::ptr::null_mut()),
-                        3 => (f.set_state)(n, std::ptr::null_mut()),
+                        3 => (f.set_fmu_state)(n, std::ptr::null_mut()),
                         4 => (f.reset)(n),
-                        _ => (f.free_state)(n, std::ptr::null_mut()),
+                        _ => (f.free_fmu_state)(n, std::ptr::null_mut()),
                     };
                     record("NULL component", status);
                     assert_eq!(status, ERROR, "a NULL component");
@@ -467,7 +467,7 @@ impl Session<'_> {
 
     fn free_state(&mut self, i: usize) {
         let owner = self.saved[i].expect("a state without an owner").owner;
-        let r = unsafe { (self.fmi.free_state)(owner, &mut self.states[i]) };
+        let r = unsafe { (self.fmi.free_fmu_state)(owner, &mut self.states[i]) };
         record("fmi2FreeFMUstate", r);
         assert_eq!(r, OK, "freeing a live state through its owner");
         assert!(self.states[i].is_null(), "fmi2FreeFMUstate sets the pointer to NULL");
@@ -487,7 +487,7 @@ impl Session<'_> {
         for i in 0..6 {
             let c = self.slots[i];
             self.drop_states_of(c);
-            unsafe { (self.fmi.free)(c) };
+            unsafe { (self.fmi.free_instance)(c) };
         }
         for i in 0..6 {
             if !self.states[i].is_null() {

@@ -26,7 +26,7 @@ fn a_step_that_cannot_be_completed_is_discarded_with_the_last_good_values() {
         assert_eq!((fmi.do_step)(c, 0.5, 0.5, 1), ERROR);
         assert_eq!((fmi.terminate)(c), OK);
         assert_eq!((fmi.reset)(c), OK);
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
     let msgs = messages(env);
     assert!(msgs.iter().any(|m| m.0 == DISCARD && m.1 == "logStatusDiscard" && m.2.contains("t = 0.5")), "{msgs:#?}");
@@ -55,7 +55,7 @@ fn det_b_hat_below_its_minimum_is_discarded() {
         let mut lt = f64::NAN;
         assert_eq!((fmi.get_real_status)(c, 2, &mut lt), OK);
         assert_eq!(lt, t);
-        (fmi.free)(c);
+        (fmi.free_instance)(c);
     }
 }
 
@@ -76,9 +76,9 @@ fn ten_thousand_instantiate_free_cycles_leave_the_resident_set_flat() {
         unsafe {
             assert_eq!((fmi.do_step)(c, 0.0, 1e-3, 1), OK);
             let mut s = std::ptr::null_mut();
-            assert_eq!((fmi.get_state)(c, &mut s), OK);
-            assert_eq!((fmi.free_state)(c, &mut s), OK);
-            (fmi.free)(c);
+            assert_eq!((fmi.get_fmu_state)(c, &mut s), OK);
+            assert_eq!((fmi.free_fmu_state)(c, &mut s), OK);
+            (fmi.free_instance)(c);
         }
     };
     for k in 0..1000 {

@@ -17,8 +17,8 @@ fn instance_in(fmi: &Fmi, m: &Subject, interface: c_int, s: S, env: usize) -> Co
         if s == Instantiated {
             return c;
         }
-        assert_eq!((fmi.setup)(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        assert_eq!((fmi.enter_init)(c), OK);
+        assert_eq!((fmi.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((fmi.enter_initialization_mode)(c), OK);
         if s == InitializationMode {
             return c;
         }
@@ -34,7 +34,7 @@ fn instance_in(fmi: &Fmi, m: &Subject, interface: c_int, s: S, env: usize) -> Co
                 assert_eq!(fmi.set(c, vr, x), OK);
             }
         }
-        assert_eq!((fmi.exit_init)(c), OK);
+        assert_eq!((fmi.exit_initialization_mode)(c), OK);
         match s {
             StepFailed if m.id == "Helicopter2DOF" => {
                 assert_eq!(fmi.set(c, helicopter::U1, 1e300), OK);
@@ -160,10 +160,10 @@ fn with_state(c: Component, body: impl FnOnce(&mut *mut c_void) -> c_int) -> c_i
     let fmi = Fmi::load();
     let mut s = std::ptr::null_mut();
     unsafe {
-        assert_eq!((fmi.get_state)(c, &mut s), OK);
+        assert_eq!((fmi.get_fmu_state)(c, &mut s), OK);
         let r = body(&mut s);
         if !s.is_null() {
-            assert_eq!((fmi.free_state)(c, &mut s), OK);
+            assert_eq!((fmi.free_fmu_state)(c, &mut s), OK);
         }
         r
     }
@@ -173,11 +173,11 @@ fn serialized(c: Component) -> Vec<u8> {
     let fmi = Fmi::load();
     let (mut s, mut n) = (std::ptr::null_mut(), 0);
     unsafe {
-        assert_eq!((fmi.get_state)(c, &mut s), OK);
-        assert_eq!((fmi.state_size)(c, s, &mut n), OK);
+        assert_eq!((fmi.get_fmu_state)(c, &mut s), OK);
+        assert_eq!((fmi.serialized_fmu_state_size)(c, s, &mut n), OK);
         let mut b = vec![0u8; n];
-        assert_eq!((fmi.serialize)(c, s, b.as_mut_ptr() as *mut c_char, n), OK);
-        assert_eq!((fmi.free_state)(c, &mut s), OK);
+        assert_eq!((fmi.serialize_fmu_state)(c, s, b.as_mut_ptr() as *mut c_char, n), OK);
+        assert_eq!((fmi.free_fmu_state)(c, &mut s), OK);
         b
     }
 }
@@ -228,7 +228,7 @@ fn every_function_in_every_state_of_both_interfaces_and_both_models() {
                         }
                     }
                     // Refused calls leave the instance usable: free works in every state.
-                    unsafe { (fmi.free)(c) };
+                    unsafe { (fmi.free_instance)(c) };
                     checked += 1;
                 }
             }
@@ -245,9 +245,9 @@ fn free_instance_works_in_every_state_and_null_is_ignored() {
         for (interface, states) in [(CS, CS_STATES), (ME, ME_STATES)] {
             for s in states {
                 let c = instance_in(&fmi, &m, interface, s, 0);
-                unsafe { (fmi.free)(c) };
+                unsafe { (fmi.free_instance)(c) };
             }
         }
     }
-    unsafe { (fmi.free)(std::ptr::null_mut()) };
+    unsafe { (fmi.free_instance)(std::ptr::null_mut()) };
 }

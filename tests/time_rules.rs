@@ -32,33 +32,31 @@ struct Me {
 
 impl Me {
     fn load(version: u8) -> Me {
-        unsafe {
-            if version == 2 {
-                let fmi = Fmi::load();
-                Me {
-                    version,
-                    set_time: fmi.lib.get("fmi2SetTime"),
-                    enter_event_mode: fmi.lib.get("fmi2EnterEventMode"),
-                    enter_continuous_time_mode: fmi.lib.get("fmi2EnterContinuousTimeMode"),
-                    get_state: fmi.get_state,
-                    set_state: fmi.set_state,
-                    free_state: fmi.free_state,
-                    fmi2: Some(fmi),
-                    fmi3: None,
-                }
-            } else {
-                let fmi3 = Fmi3::load();
-                Me {
-                    version,
-                    set_time: fmi3.set_time,
-                    enter_event_mode: fmi3.enter_event_mode,
-                    enter_continuous_time_mode: fmi3.enter_continuous_time_mode,
-                    get_state: fmi3.get_state,
-                    set_state: fmi3.set_state,
-                    free_state: fmi3.free_state,
-                    fmi2: None,
-                    fmi3: Some(fmi3),
-                }
+        if version == 2 {
+            let fmi = Fmi::load();
+            Me {
+                version,
+                set_time: fmi.set_time,
+                enter_event_mode: fmi.enter_event_mode,
+                enter_continuous_time_mode: fmi.enter_continuous_time_mode,
+                get_state: fmi.get_fmu_state,
+                set_state: fmi.set_fmu_state,
+                free_state: fmi.free_fmu_state,
+                fmi2: Some(fmi),
+                fmi3: None,
+            }
+        } else {
+            let fmi3 = Fmi3::load();
+            Me {
+                version,
+                set_time: fmi3.set_time,
+                enter_event_mode: fmi3.enter_event_mode,
+                enter_continuous_time_mode: fmi3.enter_continuous_time_mode,
+                get_state: fmi3.get_fmu_state,
+                set_state: fmi3.set_fmu_state,
+                free_state: fmi3.free_fmu_state,
+                fmi2: None,
+                fmi3: Some(fmi3),
             }
         }
     }
@@ -70,15 +68,15 @@ impl Me {
             let c = match (&self.fmi2, &self.fmi3) {
                 (Some(fmi), _) => {
                     let c = fmi.instantiate_me(id, env);
-                    assert_eq!((fmi.setup)(c, 0, 0.0, start, stop.is_some() as c_int, stop.unwrap_or(0.0)), OK);
-                    assert_eq!((fmi.enter_init)(c), OK);
-                    assert_eq!((fmi.exit_init)(c), OK);
+                    assert_eq!((fmi.setup_experiment)(c, 0, 0.0, start, stop.is_some() as c_int, stop.unwrap_or(0.0)), OK);
+                    assert_eq!((fmi.enter_initialization_mode)(c), OK);
+                    assert_eq!((fmi.exit_initialization_mode)(c), OK);
                     c
                 }
                 (_, Some(fmi3)) => {
                     let c = fmi3.instantiate_me(id, env);
-                    assert_eq!((fmi3.enter_init)(c, false, 0.0, start, stop.is_some(), stop.unwrap_or(0.0)), OK);
-                    assert_eq!((fmi3.exit_init)(c), OK);
+                    assert_eq!((fmi3.enter_initialization_mode)(c, false, 0.0, start, stop.is_some(), stop.unwrap_or(0.0)), OK);
+                    assert_eq!((fmi3.exit_initialization_mode)(c), OK);
                     c
                 }
                 _ => unreachable!(),
@@ -120,8 +118,8 @@ impl Me {
     fn free(&self, c: Component) {
         unsafe {
             match (&self.fmi2, &self.fmi3) {
-                (Some(fmi), _) => (fmi.free)(c),
-                (_, Some(fmi3)) => (fmi3.free)(c),
+                (Some(fmi), _) => (fmi.free_instance)(c),
+                (_, Some(fmi3)) => (fmi3.free_instance)(c),
                 _ => unreachable!(),
             }
         }
@@ -229,8 +227,8 @@ fn a_clock_unaware_co_simulation_importer_gets_the_samples() {
     let enter_step_mode: unsafe extern "C" fn(Component) -> c_int = unsafe { fmi3.lib.get("fmi3EnterStepMode") };
     let u = |c| [fmi3.get(c, controller::U[0]), fmi3.get(c, controller::U[1])];
     unsafe {
-        assert_eq!((fmi3.enter_init)(c, false, 0.0, 0.0, false, 0.0), OK);
-        assert_eq!((fmi3.exit_init)(c), OK);
+        assert_eq!((fmi3.enter_initialization_mode)(c, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!((fmi3.exit_initialization_mode)(c), OK);
         assert_eq!(fmi3.update(c), (OK, Some(0.001)));
         assert_eq!(enter_step_mode(c), OK);
         let mut t = 0.0;
@@ -247,7 +245,7 @@ fn a_clock_unaware_co_simulation_importer_gets_the_samples() {
         assert!(fmi3.get(c, controller::Z_TRACK) > 0.0);
         seen.dedup();
         assert!(seen.len() > 1, "q(u) never left its initial level: {seen:?}");
-        (fmi3.free)(c);
+        (fmi3.free_instance)(c);
     }
     assert!(!messages(env).iter().any(|m| m.2.contains("resolution of time")), "{:?}", messages(env));
 }
@@ -261,8 +259,8 @@ fn a_clock_unaware_model_exchange_importer_gets_the_samples() {
         let env = 3210;
         let c = fmi3.instantiate_me(id, env);
         unsafe {
-            assert_eq!((fmi3.enter_init)(c, false, 0.0, 0.0, false, 0.0), OK);
-            assert_eq!((fmi3.exit_init)(c), OK);
+            assert_eq!((fmi3.enter_initialization_mode)(c, false, 0.0, 0.0, false, 0.0), OK);
+            assert_eq!((fmi3.exit_initialization_mode)(c), OK);
             let t_sample = fmi3.get(c, period);
             let (status, mut next) = fmi3.update(c);
             assert_eq!(status, OK);
@@ -285,7 +283,7 @@ fn a_clock_unaware_model_exchange_importer_gets_the_samples() {
             }
             seen.dedup();
             assert!(seen.len() > 1, "{id}: the samples never changed {watched}: {seen:?}");
-            (fmi3.free)(c);
+            (fmi3.free_instance)(c);
         }
     }
 }
@@ -316,7 +314,7 @@ fn the_clock_is_activated_only_at_its_ticks() {
         assert_eq!((fmi3.set_time)(c, 0.0015), OK);
         assert_eq!((fmi3.enter_event_mode)(c), OK);
         assert_eq!((fmi3.set_clock)(c, &clock, 1, &true), ERROR);
-        (fmi3.free)(c);
+        (fmi3.free_instance)(c);
     }
     assert!(messages(env).iter().any(|m| m.0 == ERROR && m.2.contains("fmi3SetClock: activated at t = 0.0015, between its ticks at 0.001 and 0.002")), "{:?}", messages(env));
     let env = 3221;
@@ -324,7 +322,7 @@ fn the_clock_is_activated_only_at_its_ticks() {
     fmi3.initialize_with(c, 0.0, &[(controller::SAMPLE_PERIOD, 0.0)]);
     unsafe { assert_eq!((fmi3.set_clock)(c, &clock, 1, &true), ERROR) };
     assert!(messages(env).iter().any(|m| m.0 == ERROR && m.2.contains("does not tick in this run")), "{:?}", messages(env));
-    unsafe { (fmi3.free)(c) };
+    unsafe { (fmi3.free_instance)(c) };
 }
 
 /// The storm guard stays where time truly cannot resolve the period (t = 1e17, FMI 3.0, no
@@ -341,7 +339,7 @@ fn the_storm_guard_fires_only_where_time_cannot_resolve_the_period() {
         if expected == OK {
             assert!(next.unwrap() > start);
         }
-        unsafe { (fmi3.free)(c) };
+        unsafe { (fmi3.free_instance)(c) };
     }
     assert!(messages(env).iter().any(|m| m.0 == DISCARD && m.2.contains("is below the resolution of time at t = 100000000000000000")), "{:?}", messages(env));
 }

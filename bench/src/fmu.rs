@@ -138,7 +138,7 @@ impl<M: fmu_core::model::Model> DirectFmu<M> {
         for (call, status) in [
             ("setup_experiment", code(machine::setup_experiment(&mut inst, None, 0.0, None))),
             ("enter_initialization", code(machine::enter_initialization(&mut inst))),
-            ("set", code(machine::set(&mut inst, "fmi2SetReal", Type::Real, &vrs, &values, |x| x))),
+            ("set", code(machine::set(&mut inst, "fmi2SetReal", Type::Float64, &vrs, &values, |x| x))),
             ("exit_initialization", code(machine::exit_initialization(&mut inst))),
         ] {
             if status != abi::OK {
@@ -155,7 +155,7 @@ impl<M: fmu_core::model::Model> DirectFmu<M> {
 impl<M: fmu_core::model::Model> Fmu for DirectFmu<M> {
     #[inline(never)]
     fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> c_int {
-        code(machine::set(&mut self.0, "fmi2SetReal", Type::Real, vrs, values, |x| x))
+        code(machine::set(&mut self.0, "fmi2SetReal", Type::Float64, vrs, values, |x| x))
     }
     #[inline(never)]
     fn do_step(&mut self, t: f64, h: f64) -> c_int {
@@ -163,7 +163,7 @@ impl<M: fmu_core::model::Model> Fmu for DirectFmu<M> {
     }
     #[inline(never)]
     fn get_real(&mut self, vrs: &[ValueReference], out: &mut [f64]) -> c_int {
-        code(machine::get(&mut self.0, "fmi2GetReal", Type::Real, vrs, out, |x| x))
+        code(machine::get(&mut self.0, "fmi2GetReal", Type::Float64, vrs, out, |x| x))
     }
 }
 

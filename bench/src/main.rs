@@ -285,7 +285,7 @@ fn report(model: &Model, samples: &Samples) {
 fn bench(o: &Options) -> Result<(), String> {
     let started = Instant::now();
     pin(o.cpu)?;
-    let library = Api::load(&o.library)?;
+    let library = Api::open(&o.library)?;
     println!("machine   {}; pinned to core {}", machine(), o.cpu);
     println!("library   {}", o.library.canonicalize().unwrap_or(o.library.clone()).display());
     println!("C         {}, -O2 -falign-functions=64", env!("BENCH_C_COMPILER"));

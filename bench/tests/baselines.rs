@@ -20,7 +20,7 @@ fn library_path() -> PathBuf {
 }
 
 fn library() -> Api {
-    Api::load(&library_path()).unwrap()
+    Api::open(&library_path()).unwrap()
 }
 
 fn c_plant() -> CFmu {

@@ -116,7 +116,7 @@ pub struct Batch<'a> {
 
 impl<'a> Batch<'a> {
     pub fn new(lp: &'a ClosedLoop, options: BatchOptions) -> Result<Batch<'a>, Error> {
-        let c = &lp.controller.description;
+        let c = lp.controller.description();
         let first_late = (0..=lp.n).find(|&k| k as f64 * lp.step >= options.transient).unwrap_or(lp.n + 1);
         Ok(Batch { late: real_refs(c, &LATE)?, fin: real_refs(c, &FINAL)?, lp, options, first_late })
     }
@@ -124,8 +124,8 @@ impl<'a> Batch<'a> {
     /// The start values of one run, per model (plant, controller, DAQ).
     fn resolve(&self, spec: &RunSpec) -> Result<Vec<Vec<Param>>, Error> {
         let lp = self.lp;
-        let mut models = vec![&lp.plant.description, &lp.controller.description];
-        models.extend(lp.daq.as_ref().map(|d| &d.fmu.description));
+        let mut models = vec![lp.plant.description(), lp.controller.description()];
+        models.extend(lp.daq.as_ref().map(|d| d.fmu.description()));
         resolve_params(&models, &spec.params)
     }
 

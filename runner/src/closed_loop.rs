@@ -325,15 +325,15 @@ impl ClosedLoop {
         let plant = Fmu::load(&paths[0])?;
         let controller = Fmu::load(&paths[1])?;
         let daq_fmu = if options.daq { Some(Fmu::load(&paths[2])?) } else { None };
-        let (p, c) = (&plant.description, &controller.description);
+        let (p, c) = (plant.description(), controller.description());
 
         let mut models = vec![p, c];
-        models.extend(daq_fmu.as_ref().map(|d| &d.description));
+        models.extend(daq_fmu.as_ref().map(|d| d.description()));
         let mut params = resolve_params(&models, &options.params)?.into_iter();
         let (plant_params, controller_params) = (params.next().unwrap_or_default(), params.next().unwrap_or_default());
         let daq = match daq_fmu {
             Some(fmu) => {
-                let d = &fmu.description;
+                let d = fmu.description();
                 let (x_in, x_out, u_in, u_out) = (real_refs(d, &STATES)?, real_refs(d, &DAQ_MEASUREMENTS)?, real_refs(d, &DAQ_COMMANDS)?, real_refs(d, &VOLTAGES)?);
                 Some(Daq { params: params.next().unwrap_or_default(), x_in, x_out, u_in, u_out, fmu })
             }

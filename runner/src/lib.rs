@@ -18,20 +18,6 @@ pub mod fmu;
 
 pub use closed_loop::{ClosedLoop, Options, Run, Table, run};
 
-/// Every failure of the runner, as the message a user needs.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Error(pub String);
-
-impl Error {
-    pub fn new(message: impl Into<String>) -> Error {
-        Error(message.into())
-    }
-}
-
-impl std::fmt::Display for Error {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Error {}
+/// Every failure of the runner, as the message a user needs: the importer's error type, so that
+/// its failures (unpacking, loading, a missing function) pass through unchanged.
+pub use fmu_import::Error;

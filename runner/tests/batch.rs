@@ -127,7 +127,8 @@ fn failed_runs_are_results_and_the_batch_goes_on() {
     assert_eq!(ids, ["ok1", "neg", "bad", "ok2", "ok1again"]);
     let status: Vec<&str> = r.iter().map(|x| x[1].as_str()).collect();
     assert_eq!(status, ["ok", "failed", "invalid", "ok", "ok"]);
-    assert!(r[1][17].contains("fmi2ExitInitializationMode returned fmi2Error") && r[1][17].contains("l1 must not be negative"), "{:?}", r[1]);
+    // l1 = -1 is outside its declared range: the FMU refuses the set (fmi2Discard).
+    assert!(r[1][17].contains("returned fmi2Discard") && r[1][17].contains("l1 must not be negative"), "{:?}", r[1]);
     assert!(r[2][17].contains("close matches: QuantizedAdaptiveController.gamma1_1"), "{:?}", r[2]);
     assert!(r[1][2..16].iter().all(|x| x == "NaN"));
     assert_eq!(r[0][1..16], r[4][1..16], "a run does not depend on the runs before it");

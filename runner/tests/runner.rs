@@ -141,7 +141,8 @@ fn fmu_status_errors_carry_the_fmus_message() {
     let o = runner(&["--stop-time", "0.01", "--l", "-1", "--out", out.0.to_str().unwrap(), "--fmu-dir", fmus.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     let e = text(&o.stderr);
-    assert!(e.contains("QuantizedAdaptiveController (instance \"controller\"): fmi2ExitInitializationMode returned fmi2Error: ") && e.contains("l1 must not be negative"), "{e}");
+    // l1 = -1 is outside its declared range: the FMU refuses the set (fmi2Discard).
+    assert!(e.contains("QuantizedAdaptiveController (instance \"controller\"): fmi2SetReal(l1") && e.contains("returned fmi2Discard: ") && e.contains("l1 must not be negative"), "{e}");
     let missing = runner(&["--fmu-dir", out.0.to_str().unwrap()]);
     assert_eq!(missing.status.code(), Some(2));
     assert!(text(&missing.stderr).contains("(build them with build/package.sh)"), "{}", text(&missing.stderr));

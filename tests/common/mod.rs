@@ -1,19 +1,24 @@
-//! A minimal importer for the tests: loads the real shared library with dlopen (LoadLibraryA
-//! on Windows, where tests/windows/rust-tests.sh runs these tests under wine on the DLL), as a
-//! tool would, and calls the exported C functions through their addresses.
+//! The tests' side of the workspace's importer (`fmu-import`): the real shared library, found
+//! next to the test executable and refused if older than the sources (test policy, not the
+//! importer's), opened with dlopen (LoadLibraryA on Windows, where tests/windows/rust-tests.sh
+//! runs these tests under wine on the DLL) as a tool would, and the exported C functions called
+//! through their addresses. The helpers assert what every test expects (fmi2OK, a logger that
+//! records); the raw tables stay public for the calls the tests make wrong on purpose.
 #![allow(dead_code)]
 
 pub mod fmi3;
 pub mod fmi3_states;
 pub mod states;
 
+use fmu_import::fmi2;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::PathBuf;
 use std::sync::Mutex;
 
-pub const OK: c_int = 0;
-pub const DISCARD: c_int = 2;
-pub const ERROR: c_int = 3;
+#[allow(unused_imports)] // each test binary uses its own subset
+pub use fmu_import::fmi2::{Component, DISCARD, ERROR, EventInfo, OK};
+pub type LoggerFn = fmi2::CallbackLogger;
+pub type Callbacks = fmi2::CallbackFunctions;
 
 /// The file name cargo gives the cdylib.
 #[cfg(unix)]
@@ -44,93 +49,32 @@ pub fn library_path() -> PathBuf {
     p
 }
 
-pub struct Library(*mut c_void);
-unsafe impl Send for Library {}
-unsafe impl Sync for Library {}
-
-/// The platform's loader: open a library by path, look a symbol up by name (NULL if absent).
-/// Opening the same path again returns the same handle, so the library is loaded once.
-#[cfg(unix)]
-mod loader {
-    use std::ffi::{CStr, c_void};
-    pub unsafe fn open(path: &CStr) -> *mut c_void {
-        unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) }
-    }
-    pub unsafe fn symbol(handle: *mut c_void, name: &CStr) -> *mut c_void {
-        unsafe { libc::dlsym(handle, name.as_ptr()) }
-    }
-}
-
-#[cfg(windows)]
-mod loader {
-    use std::ffi::{CStr, c_char, c_void};
-    #[link(name = "kernel32")]
-    unsafe extern "system" {
-        fn LoadLibraryA(name: *const c_char) -> *mut c_void;
-        fn GetProcAddress(module: *mut c_void, name: *const c_char) -> *mut c_void;
-    }
-    pub unsafe fn open(path: &CStr) -> *mut c_void {
-        unsafe { LoadLibraryA(path.as_ptr()) }
-    }
-    pub unsafe fn symbol(handle: *mut c_void, name: &CStr) -> *mut c_void {
-        unsafe { GetProcAddress(handle, name.as_ptr()) }
-    }
-}
+/// The library, loaded once per process and never closed (as the tests always had it: a
+/// cdylib unloaded under a running test would take its thread-local destructors with it).
+#[derive(Clone, Copy)]
+pub struct Library(pub &'static fmu_import::Library);
 
 impl Library {
     pub fn open() -> Library {
-        let path = CString::new(library_path().to_str().unwrap()).unwrap();
-        let h = unsafe { loader::open(&path) };
-        assert!(!h.is_null(), "cannot load {path:?}");
-        Library(h)
+        Library(fmu_import::Library::open(library_path()).unwrap_or_else(|e| panic!("{e}")).leak())
     }
 
+    /// The symbol's address, NULL if it is not exported.
     pub fn symbol(&self, name: &str) -> *mut c_void {
-        let n = CString::new(name).unwrap();
-        unsafe { loader::symbol(self.0, &n) }
+        self.0.symbol(name).map_or(std::ptr::null_mut(), |p| p.as_ptr())
     }
 
     /// # Safety: `F` must be the function's true C type.
     pub unsafe fn get<F: Copy>(&self, name: &str) -> F {
-        let p = self.symbol(name);
-        assert!(!p.is_null(), "{name} not exported");
-        unsafe { std::mem::transmute_copy(&p) }
+        unsafe { self.0.function(name) }.unwrap_or_else(|e| panic!("{e}"))
     }
-}
-
-pub type Component = *mut c_void;
-
-/// `fmi2EventInfo`
-#[repr(C)]
-#[derive(Default, Debug)]
-pub struct EventInfo {
-    pub new_discrete_states_needed: c_int,
-    pub terminate_simulation: c_int,
-    pub nominals_changed: c_int,
-    pub values_changed: c_int,
-    pub next_event_time_defined: c_int,
-    pub next_event_time: f64,
-}
-pub type LoggerFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
-
-#[repr(C)]
-pub struct Callbacks {
-    pub logger: Option<LoggerFn>,
-    pub allocate: *const c_void,
-    pub free: *const c_void,
-    pub step_finished: *const c_void,
-    pub env: *mut c_void,
 }
 
 /// Messages received by `record_logger`, as (environment, status, category, text).
 pub static LOG: Mutex<Vec<(usize, c_int, String, String)>> = Mutex::new(Vec::new());
 
-/// A logger that records its arguments; the format must be "%s" with the text as argument.
-/// Rust cannot define a C-variadic function on stable, so this takes the one argument the FMU
-/// passes after the format explicitly. A variadic call with pointer and int arguments puts them
-/// where the fixed call expects them: on x86-64 System V in the same registers (the 6th in
-/// r9), on Win64 the first four in rcx/rdx/r8/r9 and the 5th and 6th (format and text) in the
-/// same stack slots above the 32-byte shadow space, for variadic and fixed calls alike.
+/// A logger that records its arguments; the format must be "%s" with the text as argument,
+/// which is read as the fixed 6th argument ([`fmi2::logger`] says why that works).
 pub unsafe extern "C" fn record_logger_fixed(env: *mut c_void, _name: *const c_char, status: c_int, category: *const c_char, fmt: *const c_char, text: *const c_char) {
     let fmt = unsafe { CStr::from_ptr(fmt) }.to_string_lossy().into_owned();
     assert_eq!(fmt, "%s", "the message must not be used as a format");
@@ -141,65 +85,27 @@ pub unsafe extern "C" fn record_logger_fixed(env: *mut c_void, _name: *const c_c
 }
 
 pub fn record_logger() -> LoggerFn {
-    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, *const c_char);
-    let f: Fixed = record_logger_fixed;
-    // SAFETY: see record_logger_fixed.
-    unsafe { std::mem::transmute::<Fixed, LoggerFn>(f) }
+    fmi2::logger(record_logger_fixed)
 }
 
-/// Typed access to the functions the tests use.
+/// Every FMI 2.0 function, with the helpers the tests share; derefs to the table, so a test
+/// calls `(fmi.do_step)(c, ...)` with any arguments it likes.
 pub struct Fmi {
     pub lib: Library,
-    pub instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Component,
-    pub free: unsafe extern "C" fn(Component),
-    pub setup: unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> c_int,
-    pub enter_init: unsafe extern "C" fn(Component) -> c_int,
-    pub exit_init: unsafe extern "C" fn(Component) -> c_int,
-    pub terminate: unsafe extern "C" fn(Component) -> c_int,
-    pub reset: unsafe extern "C" fn(Component) -> c_int,
-    pub get_real: unsafe extern "C" fn(Component, *const u32, usize, *mut f64) -> c_int,
-    pub set_real: unsafe extern "C" fn(Component, *const u32, usize, *const f64) -> c_int,
-    pub get_boolean: unsafe extern "C" fn(Component, *const u32, usize, *mut c_int) -> c_int,
-    pub set_boolean: unsafe extern "C" fn(Component, *const u32, usize, *const c_int) -> c_int,
-    pub do_step: unsafe extern "C" fn(Component, f64, f64, c_int) -> c_int,
-    pub get_real_status: unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int,
-    pub set_debug_logging: unsafe extern "C" fn(Component, c_int, usize, *const *const c_char) -> c_int,
-    pub get_state: unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
-    pub set_state: unsafe extern "C" fn(Component, *mut c_void) -> c_int,
-    pub free_state: unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
-    pub state_size: unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> c_int,
-    pub serialize: unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> c_int,
-    pub deserialize: unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> c_int,
+    pub functions: fmi2::Functions,
+}
+
+impl std::ops::Deref for Fmi {
+    type Target = fmi2::Functions;
+    fn deref(&self) -> &fmi2::Functions {
+        &self.functions
+    }
 }
 
 impl Fmi {
     pub fn load() -> Fmi {
         let lib = Library::open();
-        unsafe {
-            Fmi {
-                instantiate: lib.get("fmi2Instantiate"),
-                free: lib.get("fmi2FreeInstance"),
-                setup: lib.get("fmi2SetupExperiment"),
-                enter_init: lib.get("fmi2EnterInitializationMode"),
-                exit_init: lib.get("fmi2ExitInitializationMode"),
-                terminate: lib.get("fmi2Terminate"),
-                reset: lib.get("fmi2Reset"),
-                get_real: lib.get("fmi2GetReal"),
-                set_real: lib.get("fmi2SetReal"),
-                get_boolean: lib.get("fmi2GetBoolean"),
-                set_boolean: lib.get("fmi2SetBoolean"),
-                do_step: lib.get("fmi2DoStep"),
-                get_real_status: lib.get("fmi2GetRealStatus"),
-                set_debug_logging: lib.get("fmi2SetDebugLogging"),
-                get_state: lib.get("fmi2GetFMUstate"),
-                set_state: lib.get("fmi2SetFMUstate"),
-                free_state: lib.get("fmi2FreeFMUstate"),
-                state_size: lib.get("fmi2SerializedFMUstateSize"),
-                serialize: lib.get("fmi2SerializeFMUstate"),
-                deserialize: lib.get("fmi2DeSerializeFMUstate"),
-                lib,
-            }
-        }
+        Fmi { functions: fmi2::Functions::load(lib.0).unwrap_or_else(|e| panic!("{e}")), lib }
     }
 
     /// A Co-Simulation instance of `id` with the recording logger and environment `env`.
@@ -215,7 +121,7 @@ impl Fmi {
     pub fn instantiate_as(&self, id: &str, env: usize, fmu_type: c_int) -> Component {
         let info = aero_fmu::by_identifier(id).unwrap();
         let guid = CString::new(fmu_core::model_description::guid(info)).unwrap();
-        let cb = Callbacks { logger: Some(record_logger()), allocate: std::ptr::null(), free: std::ptr::null(), step_finished: std::ptr::null(), env: env as *mut c_void };
+        let cb = Callbacks { logger: Some(record_logger()), allocate_memory: None, free_memory: None, step_finished: None, component_environment: env as *mut c_void };
         let name = CString::new(format!("{id}_{env}")).unwrap();
         unsafe { (self.instantiate)(name.as_ptr(), fmu_type, guid.as_ptr(), std::ptr::null(), &cb, 0, 0) }
     }
@@ -232,7 +138,7 @@ impl Fmi {
 
     /// The bits of every Real of `table` (the model's variables) in instance `c`, in one get.
     pub fn reals(&self, c: Component, table: &[fmu_core::variables::Variable]) -> Vec<u64> {
-        let vrs: Vec<u32> = table.iter().filter(|v| v.ty == fmu_core::variables::Type::Real).map(|v| v.vr).collect();
+        let vrs: Vec<u32> = table.iter().filter(|v| v.ty == fmu_core::variables::Type::Float64).map(|v| v.vr).collect();
         let mut v = vec![0.0; vrs.len()];
         assert_eq!(unsafe { (self.get_real)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }, OK);
         v.iter().map(|x| x.to_bits()).collect()
@@ -250,12 +156,12 @@ impl Fmi {
     /// Set up at `start`, set the Real `parameters` in initialization mode, leave it.
     pub fn initialize_with(&self, c: Component, start: f64, parameters: &[(u32, f64)]) {
         unsafe {
-            assert_eq!((self.setup)(c, 0, 0.0, start, 0, 0.0), OK);
-            assert_eq!((self.enter_init)(c), OK);
+            assert_eq!((self.setup_experiment)(c, 0, 0.0, start, 0, 0.0), OK);
+            assert_eq!((self.enter_initialization_mode)(c), OK);
             for &(vr, x) in parameters {
                 assert_eq!(self.set(c, vr, x), OK);
             }
-            assert_eq!((self.exit_init)(c), OK);
+            assert_eq!((self.exit_initialization_mode)(c), OK);
         }
     }
 }
@@ -312,8 +218,8 @@ impl<'a> Loop<'a> {
 
     pub fn free(self) {
         unsafe {
-            (self.fmi.free)(self.plant);
-            (self.fmi.free)(self.ctrl);
+            (self.fmi.free_instance)(self.plant);
+            (self.fmi.free_instance)(self.ctrl);
         }
     }
 }

@@ -148,34 +148,34 @@ pub static VARIABLES: [Variable; N] = [
     Variable::output(REF[5], "yaw_ref_d2", "Second derivative of the yaw reference").unit("rad/s2").depends_on(&[9]).and_time(),
     Variable::output(Z_TRACK, "z_track", "Total tracking error, integral of z1^2 + z2^2, eq. (46)").unit("rad2.s").depends_on(&[Z_TRACK]),
     Variable::output(U_TOTAL, "u_total", "Total voltage use, integral of q(u1)^2 + q(u2)^2 (applied voltages), eq. (47)").unit("V2.s").depends_on(&[U_TOTAL]),
-    Variable::parameter(C[0], "c1", 6.0, "Design gain c1 of the virtual control alpha1, eq. (13)").unit("1/s"),
-    Variable::parameter(C[1], "c2", 6.0, "Design gain c2 of the virtual control alpha2, eq. (14)").unit("1/s"),
-    Variable::parameter(C[2], "c3", 3.0, "Design gain c3, eq. (21)").unit("1/s"),
-    Variable::parameter(C[3], "c4", 3.0, "Design gain c4, eq. (22)").unit("1/s"),
+    Variable::parameter(C[0], "c1", 6.0, "Design gain c1 of the virtual control alpha1, eq. (13)").unit("1/s").min(0.0),
+    Variable::parameter(C[1], "c2", 6.0, "Design gain c2 of the virtual control alpha2, eq. (14)").unit("1/s").min(0.0),
+    Variable::parameter(C[2], "c3", 3.0, "Design gain c3, eq. (21)").unit("1/s").min(0.0),
+    Variable::parameter(C[3], "c4", 3.0, "Design gain c4, eq. (22)").unit("1/s").min(0.0),
     est(0, 4), est(1, 4), est(2, 4), est(3, 4), est(4, 4), est(5, 4), est(6, 4), est(7, 4), est(8, 4),
-    Variable::parameter(L[0], "l1", 0.0, "Quantization interval l1 of input 1, eq. (8); 0 = no quantization").unit("V"),
-    Variable::parameter(L[1], "l2", 0.0, "Quantization interval l2 of input 2, eq. (8); 0 = no quantization").unit("V"),
+    Variable::parameter(L[0], "l1", 0.0, "Quantization interval l1 of input 1, eq. (8); 0 = no quantization").unit("V").min(0.0),
+    Variable::parameter(L[1], "l2", 0.0, "Quantization interval l2 of input 2, eq. (8); 0 = no quantization").unit("V").min(0.0),
     Variable::parameter(U0[0], "u10", 0.0, "u_{1,0} of eq. (8): q(u1) = 0 for |u1| < u_{1,0} + l1/2; must exceed -l1/2").unit("V"),
     Variable::parameter(U0[1], "u20", 0.0, "u_{2,0} of eq. (8): q(u2) = 0 for |u2| < u_{2,0} + l2/2; must exceed -l2/2").unit("V"),
-    Variable::parameter(LAMBDA, "lambda", 0.999, "lambda of eq. (44)-(45), 0 < lambda < 1"),
+    Variable::parameter(LAMBDA, "lambda", 0.999, "lambda of eq. (44)-(45), 0 < lambda < 1").range(0.0, 1.0),
     Variable::parameter(REF_GEN[0], "pitch_ref_amplitude", DEG40, "Amplitude of the internal pitch reference A sin(2 pi f t) + offset").unit("rad").display("deg"),
-    Variable::parameter(REF_GEN[1], "pitch_ref_frequency", 0.05, "Frequency of the internal pitch reference").unit("Hz"),
+    Variable::parameter(REF_GEN[1], "pitch_ref_frequency", 0.05, "Frequency of the internal pitch reference").unit("Hz").min(0.0),
     Variable::parameter(REF_GEN[2], "pitch_ref_offset", 0.0, "Offset of the internal pitch reference").unit("rad").display("deg"),
     Variable::parameter(REF_GEN[3], "yaw_ref_amplitude", 0.0, "Amplitude of the internal yaw reference A sin(2 pi f t) + offset").unit("rad").display("deg"),
-    Variable::parameter(REF_GEN[4], "yaw_ref_frequency", 0.05, "Frequency of the internal yaw reference").unit("Hz"),
+    Variable::parameter(REF_GEN[4], "yaw_ref_frequency", 0.05, "Frequency of the internal yaw reference").unit("Hz").min(0.0),
     Variable::parameter(REF_GEN[5], "yaw_ref_offset", 0.0, "Offset of the internal yaw reference").unit("rad").display("deg"),
     Variable::flag(EXTERNAL_REFERENCE, "external_reference", false, "true: take the reference and its derivatives from the *_ref_ext inputs; false: internal sine generator"),
     Variable::flag(PHI2_PRINTED, "phi2_printed", false, "false: Coriolis term x3*x4 in phi2 (eq. 4, Euler-Lagrange); true: the paper's printed x2*x4"),
     est(0, 1), est(1, 1), est(2, 1), est(3, 1), est(4, 1), est(5, 1), est(6, 1), est(7, 1), est(8, 1),
     est(0, 2), est(1, 2), est(2, 2), est(3, 2), est(4, 2), est(5, 2), est(6, 2), est(7, 2), est(8, 2),
     est(0, 3), est(1, 3), est(2, 3), est(3, 3), est(4, 3), est(5, 3), est(6, 3), est(7, 3), est(8, 3),
-    Variable::parameter(DET_B_MIN, "det_B_min", 1e-9, "Smallest det(B_hat) accepted; a step that would go below it is discarded"),
+    Variable::parameter(DET_B_MIN, "det_B_min", 1e-9, "Smallest det(B_hat) accepted; a step that would go below it is discarded").min(0.0),
     Variable::parameter(SAMPLE_PERIOD, "sample_period", 1e-3,
-        "Model Exchange: > 0 runs the sampled-data algorithm of Co-Simulation with time events every sample_period; 0 runs the continuous-time controller with quantizer state events. Co-Simulation samples at every communication point and ignores it").unit("s"),
+        "Model Exchange: > 0 runs the sampled-data algorithm of Co-Simulation with time events every sample_period; 0 runs the continuous-time controller with quantizer state events. Co-Simulation samples at every communication point and ignores it").unit("s").min(0.0),
     Variable::parameter(HYSTERESIS, "quantizer_hysteresis", 0.01,
-        "Model Exchange, continuous mode only (beyond the paper): q(u) changes only once u is this far past a cell boundary, which bounds the switching rate when the loop slides along a boundary").unit("V"),
+        "Model Exchange, continuous mode only (beyond the paper): q(u) changes only once u is this far past a cell boundary, which bounds the switching rate when the loop slides along a boundary").unit("V").min(0.0),
     Variable::parameter(MAX_EVENT_RATE, "max_event_rate", 1e5,
-        "Model Exchange, continuous mode: quantizer switches faster than this on average over a block of 100 switches end the simulation with fmi2Discard (event storm guard)").unit("1/s"),
+        "Model Exchange, continuous mode: quantizer switches faster than this on average over a block of 100 switches end the simulation with fmi2Discard (event storm guard)").unit("1/s").min(0.0),
     Variable::derivative(DER[0], "der(theta1_hat_1)", HAT[0], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(INPUTS_AND_ESTIMATES).and_time(),
     Variable::derivative(DER[1], "der(theta1_hat_2)", HAT[1], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(INPUTS_AND_ESTIMATES).and_time(),
     Variable::derivative(DER[2], "der(theta1_hat_3)", HAT[2], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(INPUTS_AND_ESTIMATES).and_time(),
@@ -207,7 +207,9 @@ pub static INFO: ModelInfo = ModelInfo {
     }),
     // The paper's experiment: 50 s, the 1 ms communication step of its simulation.
     experiment: DefaultExperiment { start_time: 0.0, stop_time: 50.0, step_size: 1e-3 },
-    reference: Some("<em>Adaptive Backstepping Control of a 2-DOF Helicopter System with Uniform Quantized Inputs</em>"),
+    reference: Some(crate::PAPER),
+    units: crate::UNITS,
+    ..ModelInfo::DEFAULT
 };
 
 /// Uniform quantizer, eq. (8): levels u_{k,i} = u_{k,0} + i·l for i ≥ 1 and 0 inside the dead
@@ -610,16 +612,10 @@ impl Model for Controller {
                 return Err(format!("{} must be positive, is {}", name(vr), self.r(vr)));
             }
         }
-        for vr in [SAMPLE_PERIOD, HYSTERESIS, REF_GEN[1], REF_GEN[4]] {
-            if self.r(vr) < 0.0 {
-                return Err(format!("{} must not be negative, is {}", name(vr), self.r(vr)));
-            }
-        }
+        // sample_period, the hysteresis, the reference frequencies and l1, l2 are not negative
+        // by their declared ranges, which the instance enforces.
         for k in 0..2 {
             let (l, u0) = (self.r(L[k]), self.r(U0[k]));
-            if l < 0.0 {
-                return Err(format!("{} must not be negative, is {l}", name(L[k])));
-            }
             if l > 0.0 && u0 <= -0.5 * l {
                 return Err(format!("{} must exceed -l/2 (eq. 8), is {u0}", name(U0[k])));
             }

@@ -72,25 +72,25 @@ pub static VARIABLES: [Variable; N] = [
     Variable::output(U[0], "u1", "Applied main motor voltage sat(u1_cmd) = clamp(u1_cmd, -voltage_limit, voltage_limit), u1_cmd itself if voltage_limit = 0; memoryless, not sampled").unit("V").depends_on(&[4]),
     Variable::output(U[1], "u2", "Applied tail motor voltage sat(u2_cmd), as u1").unit("V").depends_on(&[5]),
     Variable::parameter(SAMPLE_PERIOD, "sample_period", 1e-3,
-        "Sample period T > 0 of Model Exchange (time events) and of the FMI 3.0 clock 'sample'; Co-Simulation samples at every communication point and ignores it. The rate filter divides by the time elapsed between samples").unit("s"),
+        "Sample period T > 0 of Model Exchange (time events) and of the FMI 3.0 clock 'sample'; Co-Simulation samples at every communication point and ignores it. The rate filter divides by the time elapsed between samples").unit("s").min(0.0),
     Variable::parameter(VOLTAGE_LIMIT, "voltage_limit", 0.0,
-        "Amplifier saturation |u| <= voltage_limit after the controller's quantizer; 0 = off. The Quanser Aero's amplifier: 24 V").unit("V"),
+        "Amplifier saturation |u| <= voltage_limit after the controller's quantizer; 0 = off. The Quanser Aero's amplifier: 24 V").unit("V").min(0.0),
     Variable::parameter(ENCODER_COUNTS, "encoder_counts", 0.0,
-        "Encoder counts per revolution N (a whole number, validated at the end of initialization); the angles read as whole counts of 2 pi/N. 0 = exact angles. Quanser Aero: 2048 for pitch (quadrature). Applies to yaw too unless yaw_encoder_counts > 0"),
+        "Encoder counts per revolution N (a whole number, validated at the end of initialization); the angles read as whole counts of 2 pi/N. 0 = exact angles. Quanser Aero: 2048 for pitch (quadrature). Applies to yaw too unless yaw_encoder_counts > 0").range(0.0, MAX_WHOLE),
     Variable::parameter(YAW_ENCODER_COUNTS, "yaw_encoder_counts", 0.0,
-        "Counts per revolution of the yaw encoder (a whole number) if > 0; 0 = encoder_counts. Quanser Aero: 4096"),
+        "Counts per revolution of the yaw encoder (a whole number) if > 0; 0 = encoder_counts. Quanser Aero: 4096").range(0.0, MAX_WHOLE),
     Variable::flag(ENCODER_FLOOR, "encoder_floor", false,
         "false: the reading is the nearest count, round(x N/(2 pi)) (error within +-half a count, zero mean); true: the count of the last edge passed, floor(x N/(2 pi)), as a counter zeroed at x = 0 reads (error in [0, 1) count below the angle)"),
     Variable::parameter(RATE_FILTER_CUTOFF, "rate_filter_cutoff", 0.0,
-        "0: pass the true rates through; f_c > 0: estimate each rate from the measured angle, w_k = w_{k-1} + a ((th_k - th_{k-1})/T_k - w_{k-1}), a = 1 - exp(-2 pi f_c T_k), T_k the time since the previous sample, w_0 = the true rate at the first sample").unit("Hz"),
+        "0: pass the true rates through; f_c > 0: estimate each rate from the measured angle, w_k = w_{k-1} + a ((th_k - th_{k-1})/T_k - w_{k-1}), a = 1 - exp(-2 pi f_c T_k), T_k the time since the previous sample, w_0 = the true rate at the first sample").unit("Hz").min(0.0),
     Variable::parameter(NOISE_ANGLE_STD, "noise_angle_std", 0.0,
-        "Standard deviation of the Gaussian noise added to each true angle before the encoder (so a reading stays a whole count); 0 = off").unit("rad"),
+        "Standard deviation of the Gaussian noise added to each true angle before the encoder (so a reading stays a whole count); 0 = off").unit("rad").min(0.0),
     Variable::parameter(NOISE_RATE_STD, "noise_rate_std", 0.0,
-        "Standard deviation of the Gaussian noise added to each rate (true or estimated); 0 = off").unit("rad/s"),
+        "Standard deviation of the Gaussian noise added to each rate (true or estimated); 0 = off").unit("rad/s").min(0.0),
     Variable::parameter(NOISE_SEED, "noise_seed", 0.0,
-        "Seed of the noise generator (a whole number in [0, 2^53 - 1]); xoshiro256** seeded by splitmix64, normals by Box-Muller, four per sample; its state is part of the FMU state"),
+        "Seed of the noise generator (a whole number in [0, 2^53 - 1]); xoshiro256** seeded by splitmix64, normals by Box-Muller, four per sample; its state is part of the FMU state").range(0.0, MAX_WHOLE),
     Variable::parameter(DELAY_SAMPLES, "delay_samples", 0.0,
-        "Transport delay d of the measurement path in whole samples (a whole number in [0, 100]): the outputs at sample k are the measurement of sample k - d, and that of the first sample while k < d; 0 = off"),
+        "Transport delay d of the measurement path in whole samples (a whole number in [0, 100]): the outputs at sample k are the measurement of sample k - d, and that of the first sample while k < d; 0 = off").range(0.0, MAX_DELAY as f64),
 ];
 
 pub static INFO: ModelInfo = ModelInfo {
@@ -111,7 +111,9 @@ pub static INFO: ModelInfo = ModelInfo {
     }),
     // The paper's experiment: 50 s, the 1 ms communication step of its simulation.
     experiment: DefaultExperiment { start_time: 0.0, stop_time: 50.0, step_size: 1e-3 },
-    reference: Some("<em>Adaptive Backstepping Control of a 2-DOF Helicopter System with Uniform Quantized Inputs</em>"),
+    reference: Some(crate::PAPER),
+    units: crate::UNITS,
+    ..ModelInfo::DEFAULT
 };
 
 /// xoshiro256** (Blackman and Vigna, 2018), seeded by splitmix64 as its authors recommend: a
@@ -390,11 +392,8 @@ impl Model for Daq {
         if !(period > 0.0) {
             return Err(format!("sample_period must be positive, is {period}"));
         }
-        for vr in [VOLTAGE_LIMIT, RATE_FILTER_CUTOFF, NOISE_ANGLE_STD, NOISE_RATE_STD] {
-            if self.r(vr) < 0.0 {
-                return Err(format!("{} must not be negative, is {}", name(vr), self.r(vr)));
-            }
-        }
+        // voltage_limit, the cutoff and the noise levels are not negative by their declared
+        // ranges, which the instance enforces.
         for (vr, max) in [(ENCODER_COUNTS, MAX_WHOLE), (YAW_ENCODER_COUNTS, MAX_WHOLE), (NOISE_SEED, MAX_WHOLE), (DELAY_SAMPLES, MAX_DELAY as f64)] {
             if !whole(self.r(vr), max) {
                 return Err(format!("{} must be a whole number in [0, {max}], is {}", name(vr), self.r(vr)));
@@ -551,11 +550,15 @@ mod tests {
     fn whole_numbers_are_validated() {
         let mut d = Daq::new();
         assert_eq!(d.validate(), Ok(()));
-        for (vr, bad) in [(ENCODER_COUNTS, 2048.5), (DELAY_SAMPLES, 101.0), (DELAY_SAMPLES, -1.0), (NOISE_SEED, 0.5), (SAMPLE_PERIOD, 0.0), (VOLTAGE_LIMIT, -1.0)] {
+        for (vr, bad) in [(ENCODER_COUNTS, 2048.5), (DELAY_SAMPLES, 101.0), (NOISE_SEED, 0.5), (SAMPLE_PERIOD, 0.0)] {
             let good = d.r(vr);
             d.set(vr, bad);
             assert!(d.validate().unwrap_err().contains(VARIABLES[vr as usize].name));
             d.set(vr, good);
+        }
+        // What the declared ranges exclude, which the instance refuses before validate runs.
+        for (vr, bad) in [(DELAY_SAMPLES, -1.0), (DELAY_SAMPLES, 101.0), (VOLTAGE_LIMIT, -1.0), (NOISE_SEED, 1e17)] {
+            assert!(VARIABLES[vr as usize].out_of_range(bad).is_some(), "{} = {bad}", VARIABLES[vr as usize].name);
         }
     }
 }

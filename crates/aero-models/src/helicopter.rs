@@ -96,13 +96,13 @@ pub static VARIABLES: [Variable; N] = [
         .unit("rad/s").depends_on(&[PITCH_RATE]),
     Variable::state_output(YAW_RATE, "yaw_rate", 0.0, "Yaw rate x4 (eq. 1); start value is x4(0)")
         .unit("rad/s").depends_on(&[YAW_RATE]),
-    Variable::parameter(M, "m", defaults::M, "Total mass of the Aero body").unit("kg"),
-    Variable::parameter(G, "g", defaults::G, "Gravitational acceleration").unit("m/s2"),
-    Variable::parameter(L_CM, "l_cm", defaults::L_CM, "Distance from the pivot to the centre of mass").unit("m"),
-    Variable::parameter(I_P, "I_p", defaults::I_P, "Pitch moment of inertia about the centre of mass").unit("kg.m2"),
-    Variable::parameter(I_Y, "I_y", defaults::I_Y, "Yaw moment of inertia").unit("kg.m2"),
-    Variable::parameter(D_VP, "D_Vp", defaults::D_VP, "Viscous damping of pitch (the true plant's viscous friction; the controller's estimate of it may differ)").unit("N.m.s/rad"),
-    Variable::parameter(D_VY, "D_Vy", defaults::D_VY, "Viscous damping of yaw (the true plant's viscous friction; the controller's estimate of it may differ)").unit("N.m.s/rad"),
+    Variable::parameter(M, "m", defaults::M, "Total mass of the Aero body").unit("kg").min(0.0),
+    Variable::parameter(G, "g", defaults::G, "Gravitational acceleration").unit("m/s2").min(0.0),
+    Variable::parameter(L_CM, "l_cm", defaults::L_CM, "Distance from the pivot to the centre of mass").unit("m").min(0.0),
+    Variable::parameter(I_P, "I_p", defaults::I_P, "Pitch moment of inertia about the centre of mass").unit("kg.m2").min(0.0),
+    Variable::parameter(I_Y, "I_y", defaults::I_Y, "Yaw moment of inertia").unit("kg.m2").min(0.0),
+    Variable::parameter(D_VP, "D_Vp", defaults::D_VP, "Viscous damping of pitch (the true plant's viscous friction; the controller's estimate of it may differ)").unit("N.m.s/rad").min(0.0),
+    Variable::parameter(D_VY, "D_Vy", defaults::D_VY, "Viscous damping of yaw (the true plant's viscous friction; the controller's estimate of it may differ)").unit("N.m.s/rad").min(0.0),
     Variable::parameter(K_PP, "K_pp", defaults::K_PP, "Thrust torque gain, main motor on pitch").unit("N.m/V"),
     Variable::parameter(K_PY, "K_py", defaults::K_PY, "Cross thrust torque gain, tail motor on pitch").unit("N.m/V"),
     Variable::parameter(K_YP, "K_yp", defaults::K_YP, "Cross thrust torque gain, main motor on yaw").unit("N.m/V"),
@@ -110,7 +110,7 @@ pub static VARIABLES: [Variable; N] = [
     Variable::flag(PHI2_PRINTED, "phi2_printed", false,
         "false: Coriolis term x3*x4 of the Euler-Lagrange derivation in phi2 (eq. 4); true: the paper's printed x2*x4"),
     Variable::parameter(SOLVER_TOLERANCE, "solver_tolerance", 1e-10,
-        "Bound on the estimated local error of each internal RK4 substep, relative to max(1, |x|); sets how many equal substeps a doStep takes (one at 1-5 ms by default)"),
+        "Bound on the estimated local error of each internal RK4 substep, relative to max(1, |x|); sets how many equal substeps a doStep takes (one at 1-5 ms by default)").range(1e-14, 1e-3),
     Variable::calculated(THETA1[0], "theta1_1", "θ1,1 = D_Vp/(I_p + m l_cm²), eq. (5)").unit("1/s"),
     Variable::calculated(THETA1[1], "theta1_2", "θ1,2 = m g l_cm/(I_p + m l_cm²), eq. (5)").unit("1/s2"),
     Variable::calculated(THETA1[2], "theta1_3", "θ1,3 = m l_cm²/(I_p + m l_cm²), eq. (5)"),
@@ -138,24 +138,26 @@ pub static VARIABLES: [Variable; N] = [
         .unit("V/s").depends_on(&[U2, MOTOR_VOLTAGE[1]]),
     Variable::parameter(MOTOR_TIME_CONSTANT[0], "motor_time_constant_1", 0.0,
         "Time constant T1 of the first-order lag from u1 to the main motor's thrust voltage; 0 = off (thrust follows u1 at once, the paper's model). Typical: 0.02-0.1 s (Quanser Aero 2 manual, Table 2: R_m J_m/(k_t k_m) = 0.019 s for the bare rotor; the propeller's inertia, not published, lengthens it: an assumption)")
-        .unit("s"),
+        .unit("s").min(0.0),
     Variable::parameter(MOTOR_TIME_CONSTANT[1], "motor_time_constant_2", 0.0,
         "Time constant T2 of the first-order lag from u2 to the tail motor's thrust voltage; 0 = off. Typical values as for motor_time_constant_1")
-        .unit("s"),
+        .unit("s").min(0.0),
+    // Outside [0, 1] the map g is not monotone (ε > 1 reverses the thrust near 0 V) or grows
+    // slower than linearly at large voltages (ε < 0), neither a propeller's.
     Variable::parameter(THRUST_NONLINEARITY, "thrust_nonlinearity", 0.0,
-        "epsilon in [0, 1] of the thrust map g(v) = (1 - epsilon) v + epsilon v|v|/thrust_reference_voltage that replaces each voltage in the thrust terms of eq. (3); 0 = linear (off), 1 = thrust proportional to v|v| (propeller thrust ~ speed squared, speed ~ voltage: an assumption, no thrust curve is published)"),
+        "epsilon in [0, 1] of the thrust map g(v) = (1 - epsilon) v + epsilon v|v|/thrust_reference_voltage that replaces each voltage in the thrust terms of eq. (3); 0 = linear (off), 1 = thrust proportional to v|v| (propeller thrust ~ speed squared, speed ~ voltage: an assumption, no thrust curve is published)").range(0.0, 1.0),
     Variable::parameter(THRUST_REFERENCE_VOLTAGE, "thrust_reference_voltage", defaults::THRUST_REFERENCE_VOLTAGE,
         "Voltage at which the nonlinear thrust map equals the linear one, g(+-V_ref) = +-V_ref: the K gains of eqs. (6)-(7) are read as secant gains there. Default 18 V, the motors' nominal voltage (Quanser Aero 2 manual, Table 2)")
-        .unit("V"),
+        .unit("V").min(0.0),
     Variable::parameter(COULOMB_PITCH, "coulomb_pitch", 0.0,
         "Coulomb friction of the pitch axis as an angular acceleration F_cp: dx3/dt gets -F_cp tanh(x3/coulomb_smoothing_velocity); 0 = off. No figure is published for the Aero: a study parameter (issue 10 measured 0.5)")
-        .unit("rad/s2"),
+        .unit("rad/s2").min(0.0),
     Variable::parameter(COULOMB_YAW, "coulomb_yaw", 0.0,
         "Coulomb friction of the yaw axis as an angular acceleration F_cy: dx4/dt gets -F_cy tanh(x4/coulomb_smoothing_velocity); 0 = off")
-        .unit("rad/s2"),
+        .unit("rad/s2").min(0.0),
     Variable::parameter(COULOMB_SMOOTHING_VELOCITY, "coulomb_smoothing_velocity", defaults::COULOMB_SMOOTHING_VELOCITY,
         "omega_s of the smoothed Coulomb friction F tanh(omega/omega_s), which replaces sign(omega) so that the ODE stays smooth for the solvers (slope F/omega_s at rest). Default 0.01 rad/s, an assumption")
-        .unit("rad/s"),
+        .unit("rad/s").min(0.0),
 ];
 
 pub static INFO: ModelInfo = ModelInfo {
@@ -170,7 +172,9 @@ pub static INFO: ModelInfo = ModelInfo {
     clock: None,
     // The paper's experiment: 50 s, the 1 ms communication step of its simulation.
     experiment: DefaultExperiment { start_time: 0.0, stop_time: 50.0, step_size: 1e-3 },
-    reference: Some("<em>Adaptive Backstepping Control of a 2-DOF Helicopter System with Uniform Quantized Inputs</em>"),
+    reference: Some(crate::PAPER),
+    units: crate::UNITS,
+    ..ModelInfo::DEFAULT
 };
 
 /// The plant's coefficients θ1, θ2 (eq. 5) and β (eqs. 6–7), and the hardware-like effects.
@@ -675,20 +679,7 @@ impl Model for Helicopter {
                 return Err(format!("{name} must be positive, is {}", self.r(vr)));
             }
         }
-        for (vr, name) in [
-            (L_CM, "l_cm"),
-            (I_P, "I_p"),
-            (D_VP, "D_Vp"),
-            (D_VY, "D_Vy"),
-            (MOTOR_TIME_CONSTANT[0], "motor_time_constant_1"),
-            (MOTOR_TIME_CONSTANT[1], "motor_time_constant_2"),
-            (COULOMB_PITCH, "coulomb_pitch"),
-            (COULOMB_YAW, "coulomb_yaw"),
-        ] {
-            if self.r(vr) < 0.0 {
-                return Err(format!("{name} must not be negative, is {}", self.r(vr)));
-            }
-        }
+        // The other bounds are the declared ranges (min/max), which the instance enforces.
         if self.r(I_P) + self.r(M) * self.r(L_CM).powi(2) <= 0.0 {
             return Err("I_p + m*l_cm^2 must be positive".into());
         }
@@ -696,16 +687,6 @@ impl Model for Helicopter {
             if self.r(vr) <= 0.0 {
                 return Err(format!("{name} must be positive, is {}", self.r(vr)));
             }
-        }
-        // Outside [0, 1] the map g is not monotone (ε > 1 reverses the thrust near 0 V) or
-        // grows slower than linearly at large voltages (ε < 0), neither a propeller's.
-        let eps = self.r(THRUST_NONLINEARITY);
-        if !(0.0..=1.0).contains(&eps) {
-            return Err(format!("thrust_nonlinearity must lie in [0, 1], is {eps}"));
-        }
-        let tol = self.r(SOLVER_TOLERANCE);
-        if !(1e-14..=1e-3).contains(&tol) {
-            return Err(format!("solver_tolerance must lie in [1e-14, 1e-3], is {tol}"));
         }
         Ok(())
     }

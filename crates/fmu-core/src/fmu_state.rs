@@ -1,6 +1,7 @@
 //! FMU state: a snapshot of everything an instance needs to continue bit-identically (the
-//! interface and the state machine's state, time, stop time, every value, and each model's hidden state such as
-//! the integrator's next step size), and its self-describing byte form.
+//! interface and the state machine's state, time, stop time, the bounds of fmiSetTime, every
+//! value, and each model's hidden state such as its discrete states outside the value array),
+//! and its self-describing byte form.
 //!
 //! Bytes (little-endian): magic "AEROFMUS", format version u32, GUID length u32 + GUID,
 //! payload length u64, payload (first the FMI version of the instance that saved it, then its
@@ -14,8 +15,9 @@ use crate::instance::{Interface, Since, State, TimeFloor, Version};
 
 const MAGIC: &[u8; 8] = b"AEROFMUS";
 /// 2: the plant's integrator no longer carries a step size. 3: the FMI version that saved it.
-/// 4: the earliest time fmi2SetTime / fmi3SetTime may set (`TimeFloor`).
-const VERSION: u32 = 4;
+/// 4: the earliest time fmi2SetTime / fmi3SetTime may set (`TimeFloor`). 5: the next time
+/// event of Co-Simulation from Model Exchange and the model's request to terminate.
+const VERSION: u32 = 5;
 
 #[derive(Clone, Debug, PartialEq)]
 #[repr(C)]
@@ -30,6 +32,10 @@ pub struct Snapshot {
     pub floor: TimeFloor,
     /// FMI 3.0: the sample clock's activation in the Event Mode the state was saved in.
     pub clock_active: bool,
+    /// `CoSimulation::FromModelExchange`: the next time event of the integration.
+    pub next_time_event: Option<f64>,
+    /// The model asked to end the simulation.
+    pub terminate_requested: bool,
     pub values: Vec<f64>,
     pub hidden: Vec<f64>,
 }
@@ -51,6 +57,8 @@ impl Snapshot {
             stop_time: None,
             floor: TimeFloor::start(0.0),
             clock_active: false,
+            next_time_event: None,
+            terminate_requested: false,
             values: Vec::new(),
             hidden: Vec::new(),
         }
@@ -68,6 +76,9 @@ impl Snapshot {
         out.push(self.floor.last_completed.is_some() as u8);
         out.extend_from_slice(&self.floor.last_completed.unwrap_or(0.0).to_le_bytes());
         out.push(self.clock_active as u8);
+        out.push(self.next_time_event.is_some() as u8);
+        out.extend_from_slice(&self.next_time_event.unwrap_or(0.0).to_le_bytes());
+        out.push(self.terminate_requested as u8);
         for list in [&self.values, &self.hidden] {
             out.extend_from_slice(&(list.len() as u32).to_le_bytes());
             for x in list.iter() {
@@ -142,18 +153,21 @@ impl Snapshot {
         let completed_defined = r.u8()?;
         let completed = r.f64()?;
         let clock_active = r.u8()?;
+        let event_defined = r.u8()?;
+        let next_event = r.f64()?;
+        let terminate = r.u8()?;
         let values = r.f64s()?;
         let hidden = r.f64s()?;
-        if !r.0.is_empty() || stop_defined > 1 || completed_defined > 1 || clock_active > 1 {
+        if !r.0.is_empty() || stop_defined > 1 || completed_defined > 1 || clock_active > 1 || event_defined > 1 || terminate > 1 {
             return Err("malformed payload".into());
         }
         // Values may be non-finite: an output overflows for absurd (finite) inputs, and a state
         // saved then must come back as it was. Corruption is the checksum's business.
-        if !(time.is_finite() && earliest.is_finite() && completed.is_finite()) {
+        if !(time.is_finite() && earliest.is_finite() && completed.is_finite() && next_event.is_finite()) {
             return Err("non-finite time".into());
         }
         let floor = TimeFloor { earliest, since, last_completed: (completed_defined == 1).then_some(completed) };
-        Ok(Snapshot { tag: Self::TAG, guid, version, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), floor, clock_active: clock_active == 1, values, hidden })
+        Ok(Snapshot { tag: Self::TAG, guid, version, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), floor, clock_active: clock_active == 1, next_time_event: (event_defined == 1).then_some(next_event), terminate_requested: terminate == 1, values, hidden })
     }
 }
 

@@ -4,13 +4,14 @@
 //! transition, then calls in here with its own name for the messages. Everything here is
 //! safe Rust; the `extern "C"` skins only convert arguments.
 
+use crate::cosimulation::{self, Reached, Schedule};
 use crate::fmu_state::Snapshot;
 use crate::handle::Tagged;
 use crate::logger::Logger;
-use crate::model::{Drive, EventUpdate, Model, SampleClock};
+use crate::model::{CoSimulation, Drive, EventUpdate, Model, SampleClock};
 use crate::status::Status;
 use crate::token::Token;
-use crate::variables::{Access, SetPhase, Type, ValueReference};
+use crate::variables::{Access, Causality, SetPhase, Type, ValueReference};
 
 /// The states an instance can be in. Which functions each allows, and the transitions between
 /// them, are the skins' (FMI 2.0: Co-Simulation §4.2.4, Model Exchange §3.2.3, in
@@ -109,6 +110,10 @@ pub struct Instance<M: Model> {
     clock_active: bool,
     /// FMI 3.0: the clock interval last reported with fmi3IntervalChanged, as bits.
     interval_reported: Option<u64>,
+    /// `CoSimulation::FromModelExchange`: the next time event of the core's integration.
+    schedule: Schedule,
+    /// The model's event update asked to end the simulation (terminateSimulation).
+    pub terminate_requested: bool,
     pub logger: Logger,
 }
 
@@ -194,7 +199,7 @@ impl<M: Model> Instance<M> {
             interface,
             event_mode: false,
             model: Self::fresh_model(interface, false),
-            access: info.variables.iter().map(Access::of).collect(),
+            access: Self::access_table(),
             state: State::Instantiated,
             time: 0.0,
             stop_time: None,
@@ -204,10 +209,21 @@ impl<M: Model> Instance<M> {
             logging_on,
             clock_active: false,
             interval_reported: None,
+            schedule: Schedule::default(),
+            terminate_requested: false,
             logger,
         };
         inst.logger.log(Status::Ok, &format!("instantiated {} for {interface:?}", info.model_identifier));
         inst
+    }
+
+    /// `Access::of` each variable at its value reference, `Access::NONE` in the gaps.
+    fn access_table() -> Box<[Access]> {
+        let mut table = vec![Access::NONE; M::INFO.slots()];
+        for v in M::INFO.variables {
+            table[v.vr as usize] = Access::of(v);
+        }
+        table.into_boxed_slice()
     }
 
     fn fresh_model(interface: Interface, event_mode: bool) -> M {
@@ -363,7 +379,7 @@ impl<M: Model> Instance<M> {
 
     #[cold]
     fn not_finite(&self, function: &str, vr: ValueReference, x: f64) -> Status {
-        let name = M::INFO.variables[vr as usize].name;
+        let name = M::INFO.variable(vr).map_or("?", |v| v.name);
         self.fail(function, Status::Error, &format!("{name} is not finite ({x}) for the current inputs and parameters"))
     }
 
@@ -372,11 +388,15 @@ impl<M: Model> Instance<M> {
     pub fn set<T: Copy>(&mut self, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
         let required = Access::writable(ty, self.set_phase());
         let mut touches_parameters = false;
+        let mut outside = false;
         for (&vr, &value) in vrs.iter().zip(values) {
             let a = self.access_of(vr);
             let x = conv(value);
             if !(a.meets(required) && x.is_finite()) {
                 return Err(self.refuse_set(function, vr, ty, x));
+            }
+            if a.ranged() {
+                outside |= self.check_range(function, vr, x)?;
             }
             touches_parameters |= a.parameter();
         }
@@ -386,7 +406,23 @@ impl<M: Model> Instance<M> {
         }
         self.parameters_dirty |= touches_parameters;
         self.mark_stale();
-        Ok(Status::Ok)
+        Ok(if outside { Status::Warning } else { Status::Ok })
+    }
+
+    /// A value outside the declared range: refused for a parameter or a state (fmiDiscard,
+    /// the strategy of FMI 2.0 §2.2.7 for parameters: nothing is set), set with a warning for
+    /// an input, which a solver's iteration may take slightly outside. Ok(true) for that
+    /// warning.
+    #[cold]
+    fn check_range(&self, function: &str, vr: ValueReference, x: f64) -> Result<bool, Status> {
+        let v = M::INFO.variable(vr).expect("a reference that passed the access check");
+        let Some(message) = v.out_of_range(x) else { return Ok(false) };
+        if v.causality == Causality::Input {
+            self.fail(function, Status::Warning, &format!("{message}: set, but the model is not designed for it"));
+            Ok(true)
+        } else {
+            Err(self.fail(function, Status::Discard, &format!("{message}: not set")))
+        }
     }
 
     fn set_phase(&self) -> SetPhase {
@@ -404,7 +440,7 @@ impl<M: Model> Instance<M> {
         if !access.meets(Access::readable(ty)) {
             return self.wrong_reference(function, vr, ty);
         }
-        let v = &M::INFO.variables[vr as usize];
+        let v = M::INFO.variable(vr).expect("a reference that passed the access check");
         let message = if !access.settable(self.set_phase()) {
             format!("{} ({:?}, {:?}) cannot be set in state {:?}", v.name, v.causality, v.variability, self.state)
         } else {
@@ -445,8 +481,54 @@ impl<M: Model> Instance<M> {
         }
         self.model.exit_initialization(self.time);
         self.stale = self.stale.without(Access::DERIVED_VALUES);
+        // Co-Simulation from the Model Exchange equations, without event mode: the event
+        // update a Model Exchange importer would run now, which announces the first time event.
+        if self.interface == Interface::CoSimulation && !self.event_mode && Self::from_model_exchange().is_some() {
+            match cosimulation::start(&mut self.model, self.time, &mut self.schedule) {
+                Ok(update) => self.terminate_requested = update.terminate,
+                Err(failure) => return Err(self.fail(function, Status::Error, &format!("the event update at the start time failed: {}", failure.0))),
+            }
+            self.mark_stale();
+        }
         self.logger.log(Status::Ok, &format!("initialized at t = {}", self.time));
         Ok(Status::Ok)
+    }
+
+    /// The internal step, if Co-Simulation is the core's integration of the ME equations.
+    fn from_model_exchange() -> Option<f64> {
+        match M::INFO.co_simulation {
+            CoSimulation::Own => None,
+            CoSimulation::FromModelExchange { step } => Some(step),
+        }
+    }
+
+    /// `CoSimulation::FromModelExchange`: integrate from `t` to `t + h`, every value restored
+    /// if the model fails; the values at the event if the model asks to terminate there.
+    fn integrate(&mut self, function: &str, t: f64, h: f64, internal: f64) -> Outcome {
+        let (values, mut hidden) = (self.model.values().to_vec(), Vec::new());
+        self.model.save_hidden(&mut hidden);
+        let schedule = self.schedule;
+        match cosimulation::step(&mut self.model, t, h, internal, &mut self.schedule) {
+            Ok(Reached::End) => {
+                self.time = t + h;
+                self.mark_stale();
+                Ok(Status::Ok)
+            }
+            Ok(Reached::Terminated(at)) => {
+                self.time = at;
+                self.terminate_requested = true;
+                self.mark_stale();
+                self.logger.log(Status::Ok, &format!("{function}: the model asks to end the simulation at t = {at}"));
+                Ok(Status::Ok)
+            }
+            Err(failure) => {
+                self.model.values_mut().copy_from_slice(&values);
+                self.model.restore_hidden(&hidden);
+                self.schedule = schedule;
+                self.mark_stale();
+                Err(self.fail(function, Status::Discard, &format!("{}; values are those of t = {}", failure.0, self.time)))
+            }
+        }
     }
 
     /// One communication step from `t` to `t + h`. A failed step gives Err(Discard) with the
@@ -472,6 +554,12 @@ impl<M: Model> Instance<M> {
                 "the step to {end} would pass the sample clock's tick at {tick}: step to the tick, then handle it in Event Mode")));
         }
         self.refresh();
+        if self.terminate_requested {
+            return Err(self.fail(function, Status::Error, &format!("the model asked to end the simulation at t = {}", self.time)));
+        }
+        if let Some(internal) = Self::from_model_exchange() {
+            return self.integrate(function, t, h, internal);
+        }
         match self.model.do_step(t, h) {
             Ok(()) => {
                 self.time = end;
@@ -554,6 +642,8 @@ impl<M: Model> Instance<M> {
         snap.stop_time = self.stop_time;
         snap.floor = self.floor;
         snap.clock_active = self.clock_active;
+        snap.next_time_event = self.schedule.next_time_event;
+        snap.terminate_requested = self.terminate_requested;
         snap.values.clear();
         snap.values.extend_from_slice(self.model.values());
         snap.hidden.clear();
@@ -572,6 +662,8 @@ impl<M: Model> Instance<M> {
         self.stop_time = snap.stop_time;
         self.floor = snap.floor;
         self.clock_active = snap.clock_active;
+        self.schedule.next_time_event = snap.next_time_event;
+        self.terminate_requested = snap.terminate_requested;
         // Calculated parameters are in the snapshot, but a model may keep what it derives from
         // them outside the value array (the plant's coefficients): derive again, to the same bits.
         self.parameters_dirty = true;
@@ -602,12 +694,22 @@ impl<M: Model> Instance<M> {
         if let Err(msg) = self.model.check_hidden(&snap.hidden) {
             return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {msg}")));
         }
-        for (v, x) in M::INFO.variables.iter().zip(&snap.values) {
-            if v.ty == Type::Boolean && *x != 0.0 && *x != 1.0 {
-                return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {} = {x} is not a Boolean", v.name)));
+        for v in M::INFO.variables {
+            let x = snap.values[v.vr as usize];
+            if let Some(problem) = Self::not_of_type(v.ty, x) {
+                return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {} = {x} is not {problem}", v.name)));
             }
         }
         Ok(())
+    }
+
+    /// What a value of type `ty` must be that `x` is not, if it is not one.
+    fn not_of_type(ty: Type, x: f64) -> Option<&'static str> {
+        match ty {
+            Type::Boolean if x != 0.0 && x != 1.0 => Some("a Boolean"),
+            Type::Int32 if !(x == x.trunc() && (i32::MIN as f64..=i32::MAX as f64).contains(&x)) => Some("an Int32"),
+            _ => None,
+        }
     }
 
     pub fn guid(&self) -> &'static str {
@@ -628,6 +730,8 @@ impl<M: Model> Instance<M> {
         match self.model.event_update(self.time) {
             Ok(update) => {
                 self.mark_stale();
+                self.schedule.next_time_event = update.next_event_time;
+                self.terminate_requested |= update.terminate;
                 Ok(update)
             }
             Err(failure) => {
@@ -807,7 +911,7 @@ impl<M: Model> Instance<M> {
     /// Why the clock cannot be activated now, if it cannot.
     fn activation(&self, clock: &SampleClock) -> Result<(), String> {
         let period = self.model.values()[clock.period as usize];
-        let name = M::INFO.variables[clock.period as usize].name;
+        let name = M::INFO.variable(clock.period).map_or("?", |v| v.name);
         let Some(schedule) = self.model.schedule() else {
             return Err(format!("{name} = {period}: the clock {} does not tick in this run (fmi3GetIntervalDecimal returns fmi3Discard), so it cannot be activated", clock.name));
         };
@@ -832,7 +936,7 @@ impl<M: Model> Instance<M> {
         let interval = self.model.values()[clock.period as usize];
         if !(interval > 0.0) {
             return Err(self.fail(function, Status::Discard, &format!(
-                "{} = {interval}: the clock {} does not tick (continuous mode)", M::INFO.variables[clock.period as usize].name, clock.name)));
+                "{} = {interval}: the clock {} does not tick (continuous mode)", M::INFO.variable(clock.period).map_or("?", |v| v.name), clock.name)));
         }
         let changed = self.interval_reported != Some(interval.to_bits());
         self.interval_reported = Some(interval.to_bits());
@@ -845,7 +949,7 @@ impl<M: Model> Instance<M> {
         if !(interval > 0.0 && interval.is_finite()) {
             return Err(self.fail(function, Status::Error, &format!("interval = {interval} must be positive and finite")));
         }
-        self.set(function, Type::Real, &[clock.period], &[interval], |x| x)
+        self.set(function, Type::Float64, &[clock.period], &[interval], |x| x)
     }
 
     pub fn number_of_states(&self) -> usize {

@@ -18,6 +18,7 @@
 // Comparisons are written `!(a >= b)` on purpose where a NaN must fail the check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod cosimulation;
 mod export;
 pub mod fmi2;
 pub mod fmi3;

@@ -1,7 +1,7 @@
 //! What a model provides to the FMI layer. The instance owns the state machine, argument checks
 //! and logging; a model only knows its equations and its value array.
 
-use crate::variables::{Variable, ValueReference};
+use crate::variables::{Unit, ValueReference, Variable};
 
 /// Why a step could not be completed. The instance turns it into fmi2Discard and keeps the
 /// values of the last good communication point.
@@ -29,6 +29,63 @@ pub struct ModelInfo {
     /// The publication the equation numbers in the descriptions refer to (an HTML fragment for
     /// the documentation), if any.
     pub reference: Option<&'static str>,
+    /// The interfaces the model is exported for; the other is refused at instantiation.
+    pub interfaces: Interfaces,
+    /// How Co-Simulation advances: the model's own `do_step`, or the core's integration of its
+    /// Model Exchange equations.
+    pub co_simulation: CoSimulation,
+    /// The units the variables refer to; a description lists those used.
+    pub units: &'static [Unit],
+    /// FMI 3.0: the value reference of the independent variable `time`.
+    pub time: ValueReference,
+    /// FMI 3.0: the value reference of the first event indicator; indicator `k` is this + k.
+    /// FMI 3.0 lists event indicators as variables (§2.4.8, `<EventIndicator>`: "dummy
+    /// variables have to be introduced" where an indicator is not a variable of the model).
+    pub first_event_indicator: ValueReference,
+}
+
+impl ModelInfo {
+    /// The facts a model usually leaves as they are, for `..ModelInfo::DEFAULT` after the ones
+    /// it declares: both interfaces, its own `do_step`, no states, events, clock, units or
+    /// publication, the experiment 0 to 1 s in steps of 1 ms, `time` and the event indicators
+    /// at value references 1001 and 1002.
+    pub const DEFAULT: ModelInfo = ModelInfo {
+        model_identifier: "",
+        description: "",
+        variables: &[],
+        documentation: "",
+        states: &[],
+        derivatives: &[],
+        event_indicators: 0,
+        directional_derivatives: false,
+        clock: None,
+        experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 },
+        reference: None,
+        interfaces: Interfaces { model_exchange: true, co_simulation: true },
+        co_simulation: CoSimulation::Own,
+        units: &[],
+        time: 1001,
+        first_event_indicator: 1002,
+    };
+}
+
+/// Which interfaces a model is exported for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Interfaces {
+    pub model_exchange: bool,
+    pub co_simulation: bool,
+}
+
+/// How a model is advanced in Co-Simulation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CoSimulation {
+    /// `Model::do_step`.
+    Own,
+    /// The core integrates the Model Exchange equations (`crate::cosimulation`): classical RK4
+    /// in steps of at most `step`, stopping at time events (`EventUpdate::next_event_time`)
+    /// and at the sign changes of the event indicators, located by bisection, each followed by
+    /// `Model::event_update`. The step is also FMI 3.0's `fixedInternalStepSize`.
+    FromModelExchange { step: f64 },
 }
 
 /// The experiment an importer runs by default.
@@ -70,17 +127,31 @@ pub struct EventUpdate {
     /// Continuous states were changed by the event (the importer must re-read them).
     pub states_changed: bool,
     pub next_event_time: Option<f64>,
+    /// The model asks the importer to end the simulation (terminateSimulation).
+    pub terminate: bool,
 }
 
 impl ModelInfo {
+    /// The variable of value reference `vr`. Tables are ordered by value reference; a
+    /// reference may be unused (a gap), e.g. 0, which FMI 3.0 models often give `time`.
     pub fn variable(&self, vr: ValueReference) -> Option<&'static Variable> {
-        // Tables are dense and ordered by value reference (checked by a unit test).
-        self.variables.get(vr as usize).filter(|v| v.vr == vr)
+        let variables: &'static [Variable] = self.variables;
+        variables.binary_search_by_key(&vr, |v| v.vr).ok().map(|i| &variables[i])
     }
 
-    /// A fresh value array holding every start value (0 where there is none).
+    /// The length of the value array: one slot per value reference up to the last variable's.
+    pub fn slots(&self) -> usize {
+        self.variables.last().map_or(0, |v| v.vr as usize + 1)
+    }
+
+    /// A fresh value array, indexed by value reference, holding every start value (0 where
+    /// there is none, and in the gaps).
     pub fn start_values(&self) -> Vec<f64> {
-        self.variables.iter().map(|v| v.start.unwrap_or(0.0)).collect()
+        let mut values = vec![0.0; self.slots()];
+        for v in self.variables {
+            values[v.vr as usize] = v.start.unwrap_or(0.0);
+        }
+        values
     }
 }
 
@@ -111,33 +182,39 @@ pub trait Model: Sized + Send + 'static {
 
     /// Check the parameters; the message names the offending one. Called when leaving
     /// initialization mode.
-    fn validate(&self) -> Result<(), String>;
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
 
     /// Recompute calculated parameters and, before initialization ends, the initial values of
     /// calculated outputs. Called after parameters changed and before they are read.
-    fn update_parameters(&mut self);
+    fn update_parameters(&mut self) {}
 
     /// Recompute outputs that depend directly on inputs, at the instance's time `t`.
-    fn update_outputs(&mut self, t: f64);
+    fn update_outputs(&mut self, _t: f64) {}
 
     /// Recompute the state derivatives (after `update_outputs`). Called only when they are
     /// read: Model Exchange, or a `der(...)` variable; `do_step` must not rely on them.
     fn update_derivatives(&mut self, _t: f64) {}
 
     /// Initialization is over: the model's internal state starts from the current values.
-    fn exit_initialization(&mut self, t: f64);
+    fn exit_initialization(&mut self, _t: f64) {}
 
     /// Advance from `t` to `t + h`. On failure, every value must be as before the call.
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
+    fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), StepFailure> {
+        Err(StepFailure(format!("{} has no Co-Simulation step of its own: its ModelInfo declares CoSimulation::Own", Self::INFO.model_identifier)))
+    }
 
     /// Append the state that is not in the value array (fmi2GetFMUstate).
-    fn save_hidden(&self, out: &mut Vec<f64>);
+    fn save_hidden(&self, _out: &mut Vec<f64>) {}
 
     /// Would `hidden`, as made by `save_hidden`, be accepted?
-    fn check_hidden(&self, hidden: &[f64]) -> Result<(), String>;
+    fn check_hidden(&self, hidden: &[f64]) -> Result<(), String> {
+        if hidden.is_empty() { Ok(()) } else { Err(format!("{} values of hidden state, where the model keeps none", hidden.len())) }
+    }
 
     /// Take over `hidden`, already checked by `check_hidden`.
-    fn restore_hidden(&mut self, hidden: &[f64]);
+    fn restore_hidden(&mut self, _hidden: &[f64]) {}
 
     /// Model Exchange: the event indicators at the current values.
     fn event_indicators(&mut self, _t: f64, _out: &mut [f64]) {}
@@ -220,6 +297,6 @@ impl SampleSchedule {
             return Err(StepFailure(format!(
                 "sample_period = {period} is below the resolution of time at t = {t}: the next sample time would not advance")));
         }
-        Ok(EventUpdate { states_changed: false, next_event_time: Some(following) })
+        Ok(EventUpdate { states_changed: false, next_event_time: Some(following), terminate: false })
     }
 }

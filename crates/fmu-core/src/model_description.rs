@@ -21,10 +21,10 @@ pub const GENERATION_TOOL: &str = concat!("fmu-core ", env!("CARGO_PKG_VERSION")
 pub(crate) struct Document<'a, Id, Me, Cs, V, S> {
     #[serde(flatten)]
     pub header: Header<'a, Id>,
-    #[serde(rename = "ModelExchange")]
-    pub model_exchange: Me,
-    #[serde(rename = "CoSimulation")]
-    pub co_simulation: Cs,
+    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
+    pub model_exchange: Option<Me>,
+    #[serde(rename = "CoSimulation", skip_serializing_if = "Option::is_none")]
+    pub co_simulation: Option<Cs>,
     #[serde(flatten)]
     pub shared: Shared,
     #[serde(rename = "ModelVariables")]
@@ -86,8 +86,9 @@ pub(crate) struct EventIndicatorCount {
 /// The elements both versions write alike, between the interfaces and the variables.
 #[derive(Serialize)]
 pub(crate) struct Shared {
-    #[serde(rename = "UnitDefinitions")]
-    units: UnitDefinitions,
+    /// Left out without units: the schema requires at least one `Unit` in it.
+    #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
+    units: Option<UnitDefinitions>,
     #[serde(rename = "LogCategories")]
     log_categories: LogCategories,
     #[serde(rename = "DefaultExperiment")]
@@ -100,7 +101,8 @@ impl Shared {
     /// `fmi` is the prefix of the version's status names ("fmi2", "fmi3") that the log
     /// categories' descriptions name.
     pub(crate) fn new(info: &ModelInfo, extra_units: &[&str], fmi: &str) -> Self {
-        Shared { units: unit_definitions(info, extra_units), log_categories: log_categories(fmi), default_experiment: default_experiment(info) }
+        let units = Some(unit_definitions(info, extra_units)).filter(|u| !u.units.is_empty());
+        Shared { units, log_categories: log_categories(fmi), default_experiment: default_experiment(info) }
     }
 }
 
@@ -276,6 +278,7 @@ impl<'a> VariableAttributes<'a> {
 #[derive(Serialize)]
 enum TypeElem {
     Real(RealElem),
+    Integer(IntegerElem),
     Boolean(BooleanElem),
 }
 
@@ -287,6 +290,42 @@ struct RealElem {
     unit: Option<&'static str>,
     #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none")]
     display_unit: Option<&'static str>,
+    #[serde(flatten)]
+    range: Range,
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<String>,
+}
+
+/// `min`, `max` and (Float64 only) `nominal`, as both versions write them.
+#[derive(Serialize)]
+pub(crate) struct Range {
+    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+    min: Option<String>,
+    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+    max: Option<String>,
+    #[serde(rename = "@nominal", skip_serializing_if = "Option::is_none")]
+    nominal: Option<String>,
+}
+
+impl Range {
+    pub(crate) const NONE: Range = Range { min: None, max: None, nominal: None };
+
+    /// The range of `v` in the text of its type: Float64 as `real_text`, Int32 as an integer.
+    pub(crate) fn of(v: &Variable) -> Range {
+        let text = |x: f64| if v.ty == Type::Float64 { real_text(x) } else { format!("{}", x as i64) };
+        Range { min: v.min.map(text), max: v.max.map(text), nominal: v.nominal.filter(|_| v.ty == Type::Float64).map(real_text) }
+    }
+}
+
+/// An Int32's start value as the integer it is.
+pub(crate) fn integer_text(x: f64) -> String {
+    format!("{}", x as i64)
+}
+
+#[derive(Serialize)]
+struct IntegerElem {
+    #[serde(flatten)]
+    range: Range,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
     start: Option<String>,
 }
@@ -338,6 +377,7 @@ fn causality(c: Causality) -> &'static str {
 
 fn variability(v: Variability) -> &'static str {
     match v {
+        Variability::Constant => "constant",
         Variability::Fixed => "fixed",
         Variability::Tunable => "tunable",
         Variability::Discrete => "discrete",
@@ -355,12 +395,14 @@ fn initial(i: Initial) -> &'static str {
 
 fn scalar<'a>(info: &ModelInfo, v: &'a Variable) -> ScalarVariable<'a> {
     let ty = match v.ty {
-        Type::Real => TypeElem::Real(RealElem {
+        Type::Float64 => TypeElem::Real(RealElem {
             derivative: v.derivative_of.map(|state| index_of(info, state)),
             unit: v.unit,
             display_unit: v.display_unit,
+            range: Range::of(v),
             start: v.start.map(real_text),
         }),
+        Type::Int32 => TypeElem::Integer(IntegerElem { range: Range::of(v), start: v.start.map(integer_text) }),
         Type::Boolean => TypeElem::Boolean(BooleanElem { start: v.start.map(|s| s != 0.0) }),
     };
     ScalarVariable { attributes: VariableAttributes::of(v), ty }
@@ -370,9 +412,11 @@ fn scalar<'a>(info: &ModelInfo, v: &'a Variable) -> ScalarVariable<'a> {
 /// same element in FMI 2.0 and 3.0).
 fn unit_definitions(info: &ModelInfo, extra: &[&str]) -> UnitDefinitions {
     let nz = |e: i8| (e != 0).then_some(e);
-    let units = variables::UNITS
-        .iter()
-        .filter(|u| extra.contains(&u.name) || info.variables.iter().any(|v| v.unit == Some(u.name)))
+    let declared = info.units.iter().filter(|u| extra.contains(&u.name) || info.variables.iter().any(|v| v.unit == Some(u.name)));
+    // The extra units (FMI 3.0's `s` of `time`) the model does not declare itself.
+    let own = variables::CORE_UNITS.iter().filter(|u| extra.contains(&u.name) && !info.units.iter().any(|d| d.name == u.name));
+    let units = declared
+        .chain(own)
         .map(|u| UnitElem {
             name: u.name,
             base: BaseUnit {
@@ -423,7 +467,7 @@ pub(crate) fn listed(info: &ModelInfo) -> Listed {
     let table = info.variables.iter();
     Listed {
         outputs: table.clone().filter(|v| v.causality == Causality::Output).collect(),
-        derivatives: info.derivatives.iter().map(|&vr| &info.variables[vr as usize]).collect(),
+        derivatives: info.derivatives.iter().map(|&vr| info.variable(vr).expect("a derivative is a variable")).collect(),
         initial_unknowns: table
             .filter(|v| {
                 let computed = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
@@ -475,14 +519,14 @@ fn render(info: &ModelInfo, guid: &str) -> String {
     };
     let md = Document {
         header: Header::new(info, "2.0", Guid { guid }, Some(info.event_indicators)),
-        model_exchange: ModelExchange { common, completed_integrator_step_not_needed: true },
-        co_simulation: CoSimulation {
+        model_exchange: info.interfaces.model_exchange.then_some(ModelExchange { common, completed_integrator_step_not_needed: true }),
+        co_simulation: info.interfaces.co_simulation.then_some(CoSimulation {
             common,
             variable_step: true,
             interpolate_inputs: false,
             max_output_derivative_order: 0,
             asynchronous: false,
-        },
+        }),
         shared: Shared::new(info, &[], "fmi2"),
         variables: ModelVariables { variables: info.variables.iter().map(|v| scalar(info, v)).collect() },
         structure: structure(info),

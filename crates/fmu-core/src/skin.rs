@@ -418,6 +418,13 @@ pub unsafe fn instantiate(how: Creation, models: &[Entry], name: *const c_char, 
         if let Some(msg) = &how.refusal {
             return refuse(msg);
         }
+        let declared = match interface {
+            Interface::ModelExchange => entry.info.interfaces.model_exchange,
+            Interface::CoSimulation => entry.info.interfaces.co_simulation,
+        };
+        if !declared {
+            return refuse(&format!("{} is not exported for {interface:?}", entry.info.model_identifier));
+        }
         (entry.create)(&how, interface, logger, logging_on)
     }));
     result.unwrap_or_else(|_| {

@@ -3,8 +3,8 @@
 //! is hashed, so the token changes exactly when the interface can. The shipped binary holds
 //! the token as a constant; nothing is rendered to find it.
 
-use crate::model::ModelInfo;
-use crate::variables::{Dependencies, Variable};
+use crate::model::{CoSimulation, ModelInfo};
+use crate::variables::{Dependencies, Unit, Variable};
 
 /// A token in the GUID's braces format, `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -27,6 +27,17 @@ impl Token {
             Some(c) => h.byte(1).u64(c.vr as u64).str(c.name).str(c.description).u64(c.period as u64).refs(c.clocked),
             None => h.byte(0),
         };
+        h = h.byte(info.interfaces.model_exchange as u8).byte(info.interfaces.co_simulation as u8);
+        h = match info.co_simulation {
+            CoSimulation::Own => h.byte(0),
+            CoSimulation::FromModelExchange { step } => h.byte(1).f64(step),
+        };
+        h = h.u64(info.time as u64).u64(info.first_event_indicator as u64);
+        let mut i = 0;
+        while i < info.units.len() {
+            h = h.unit(&info.units[i]);
+            i += 1;
+        }
         let mut i = 0;
         while i < info.variables.len() {
             h = h.variable(&info.variables[i]);
@@ -128,6 +139,28 @@ impl Hasher {
         h
     }
 
+    const fn opt_f64(self, x: Option<f64>) -> Hasher {
+        match x {
+            Some(x) => self.byte(1).f64(x),
+            None => self.byte(0),
+        }
+    }
+
+    const fn unit(self, u: &Unit) -> Hasher {
+        let mut h = self.str(u.name);
+        let mut i = 0;
+        while i < u.base.len() {
+            h = h.byte(u.base[i] as u8);
+            i += 1;
+        }
+        let mut i = 0;
+        while i < u.display.len() {
+            h = h.str(u.display[i].0).f64(u.display[i].1);
+            i += 1;
+        }
+        h
+    }
+
     const fn variable(self, v: &Variable) -> Hasher {
         let mut h = self.u64(v.vr as u64).str(v.name).str(v.description);
         h = h.byte(v.ty as u8).byte(v.causality as u8).byte(v.variability as u8);
@@ -135,11 +168,8 @@ impl Hasher {
             Some(i) => h.byte(1 + i as u8),
             None => h.byte(0),
         };
-        h = match v.start {
-            Some(x) => h.byte(1).f64(x),
-            None => h.byte(0),
-        };
-        h = h.opt_str(v.unit).opt_str(v.display_unit);
+        h = h.opt_f64(v.start);
+        h = h.opt_str(v.unit).opt_str(v.display_unit).opt_f64(v.min).opt_f64(v.max).opt_f64(v.nominal);
         h = match v.dependencies {
             Dependencies::All => h.byte(0),
             Dependencies::On(list) => h.byte(1).refs(list),

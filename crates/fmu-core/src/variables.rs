@@ -4,9 +4,13 @@
 /// Value reference, as the C ABI passes it (`fmi2ValueReference` is `unsigned int`).
 pub type ValueReference = u32;
 
+/// A variable's type. Every value is held in the model's value array as an `f64`, which holds
+/// each of these exactly: FMI 2.0 `Real` and FMI 3.0 `Float64`, FMI 2.0 `Integer` and FMI 3.0
+/// `Int32`, `Boolean` as 0.0 / 1.0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Type {
-    Real,
+    Float64,
+    Int32,
     Boolean,
 }
 
@@ -21,6 +25,7 @@ pub enum Causality {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Variability {
+    Constant,
     Fixed,
     Tunable,
     Discrete,
@@ -57,6 +62,13 @@ pub struct Variable {
     pub start: Option<f64>,
     pub unit: Option<&'static str>,
     pub display_unit: Option<&'static str>,
+    /// The range the model is designed for, exported as `min` / `max` and enforced by the
+    /// instance: a settable variable other than an input is not set outside it (fmiDiscard,
+    /// as FMI 2.0 §2.2.7 recommends for parameters); an input outside it is set, with a warning.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// The `nominal` attribute (a Float64's magnitude, for the importer's error control).
+    pub nominal: Option<f64>,
     /// Direct dependencies of an output (on inputs) or of a state derivative (on states and
     /// inputs), for ModelStructure.
     pub dependencies: Dependencies,
@@ -74,13 +86,16 @@ impl Variable {
             vr,
             name,
             description,
-            ty: Type::Real,
+            ty: Type::Float64,
             causality: Causality::Local,
             variability: Variability::Continuous,
             initial: None,
             start: None,
             unit: None,
             display_unit: None,
+            min: None,
+            max: None,
+            nominal: None,
             dependencies: Dependencies::On(&[]),
             derivative_of: None,
             depends_on_time: false,
@@ -110,6 +125,11 @@ impl Variable {
             start: Some(if start { 1.0 } else { 0.0 }),
             ..Self::parameter(vr, name, 0.0, description)
         }
+    }
+
+    /// A constant: its start value, for ever.
+    pub const fn constant(vr: ValueReference, name: &'static str, value: f64, description: &'static str) -> Self {
+        Variable { variability: Variability::Constant, initial: Some(Initial::Exact), start: Some(value), ..Self::base(vr, name, description) }
     }
 
     /// A calculated parameter: computed from parameters during initialization.
@@ -146,12 +166,60 @@ impl Variable {
         }
     }
 
+    /// An Int32 (FMI 2.0 Integer) variable instead of a Float64.
+    pub const fn int32(self) -> Self {
+        Variable { ty: Type::Int32, ..self }
+    }
+
+    /// A Boolean instead of a Float64; its start value is `start != 0`.
+    pub const fn boolean(self) -> Self {
+        Variable { ty: Type::Boolean, ..self }
+    }
+
+    /// The inclusive range `[min, max]` (`min`, `max` alone for a half-open one).
+    pub const fn range(self, min: f64, max: f64) -> Self {
+        Variable { min: Some(min), max: Some(max), ..self }
+    }
+
+    pub const fn min(self, min: f64) -> Self {
+        Variable { min: Some(min), ..self }
+    }
+
+    pub const fn max(self, max: f64) -> Self {
+        Variable { max: Some(max), ..self }
+    }
+
+    pub const fn nominal(self, nominal: f64) -> Self {
+        Variable { nominal: Some(nominal), ..self }
+    }
+
+    /// Why `x` lies outside the declared range, if it does (the message names the variable).
+    pub fn out_of_range(&self, x: f64) -> Option<String> {
+        match (self.min, self.max) {
+            (Some(lo), Some(hi)) if !(lo <= x && x <= hi) => Some(format!("{} must lie in [{lo:?}, {hi:?}], is {x}", self.name)),
+            (Some(0.0), None) if !(x >= 0.0) => Some(format!("{} must not be negative, is {x}", self.name)),
+            (Some(lo), None) if !(x >= lo) => Some(format!("{} must be at least {lo:?}, is {x}", self.name)),
+            (None, Some(hi)) if !(x <= hi) => Some(format!("{} must be at most {hi:?}, is {x}", self.name)),
+            _ => None,
+        }
+    }
+
     pub const fn unit(self, unit: &'static str) -> Self {
         Variable { unit: Some(unit), ..self }
     }
 
     pub const fn display(self, display_unit: &'static str) -> Self {
         Variable { display_unit: Some(display_unit), ..self }
+    }
+
+    /// A parameter the importer may change between steps (variability `tunable`).
+    pub const fn tunable(self) -> Self {
+        Variable { variability: Variability::Tunable, ..self }
+    }
+
+    /// An output that depends on every known (ModelStructure without `dependencies`).
+    pub const fn depends_on_all(self) -> Self {
+        Variable { dependencies: Dependencies::All, ..self }
     }
 
     pub const fn discrete(self) -> Self {
@@ -179,7 +247,7 @@ impl Variable {
 
     /// May the importer write this variable in the given phase? (FMI 2.0 §2.2.7, §4.2.4)
     pub fn settable(&self, phase: SetPhase) -> bool {
-        let has_start = matches!(self.initial, Some(Initial::Exact | Initial::Approx))
+        let has_start = (matches!(self.initial, Some(Initial::Exact | Initial::Approx)) && self.variability != Variability::Constant)
             || self.causality == Causality::Input;
         match phase {
             SetPhase::Instantiated => has_start,
@@ -195,27 +263,28 @@ impl Variable {
 /// What the get and set paths check of a variable, packed into one byte so that the checks of
 /// a call cost one load per value reference.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Access(u8);
+pub struct Access(u16);
 
 impl Access {
-    const REAL: u8 = 1 << 0;
-    const BOOLEAN: u8 = 1 << 1;
-    const DERIVED: u8 = 1 << 2;
-    const PARAMETER: u8 = 1 << 3;
-    const SET_INSTANTIATED: u8 = 1 << 4;
-    const SET_INITIALIZATION: u8 = 1 << 5;
-    const SET_STEPPING: u8 = 1 << 6;
-    const DERIVATIVE: u8 = 1 << 7;
+    const REAL: u16 = 1 << 0;
+    const BOOLEAN: u16 = 1 << 1;
+    const DERIVED: u16 = 1 << 2;
+    const PARAMETER: u16 = 1 << 3;
+    const SET_INSTANTIATED: u16 = 1 << 4;
+    const SET_INITIALIZATION: u16 = 1 << 5;
+    const SET_STEPPING: u16 = 1 << 6;
+    const DERIVATIVE: u16 = 1 << 7;
+    const INT32: u16 = 1 << 8;
+    /// A declared min or max.
+    const RANGED: u16 = 1 << 9;
 
     pub fn of(v: &Variable) -> Access {
-        let mut bits = match v.ty {
-            Type::Real => Self::REAL,
-            Type::Boolean => Self::BOOLEAN,
-        };
+        let mut bits = Self::type_bit(v.ty);
         for (flag, set) in [
             (Self::DERIVED, v.derived()),
             (Self::PARAMETER, v.causality == Causality::Parameter),
             (Self::DERIVATIVE, v.derivative_of.is_some()),
+            (Self::RANGED, v.min.is_some() || v.max.is_some()),
         ] {
             bits |= if set { flag } else { 0 };
         }
@@ -232,14 +301,15 @@ impl Access {
     /// No such variable: fails every requirement.
     pub const NONE: Access = Access(0);
 
-    fn type_bit(ty: Type) -> u8 {
+    fn type_bit(ty: Type) -> u16 {
         match ty {
-            Type::Real => Self::REAL,
+            Type::Float64 => Self::REAL,
+            Type::Int32 => Self::INT32,
             Type::Boolean => Self::BOOLEAN,
         }
     }
 
-    fn phase_bit(phase: SetPhase) -> u8 {
+    fn phase_bit(phase: SetPhase) -> u16 {
         match phase {
             SetPhase::Instantiated => Self::SET_INSTANTIATED,
             SetPhase::Initialization => Self::SET_INITIALIZATION,
@@ -287,6 +357,11 @@ impl Access {
         self.0 & Self::PARAMETER != 0
     }
 
+    /// Has a declared range, which a set must check.
+    pub fn ranged(self) -> bool {
+        self.0 & Self::RANGED != 0
+    }
+
     pub fn settable(self, phase: SetPhase) -> bool {
         self.0 & Self::phase_bit(phase) != 0
     }
@@ -309,31 +384,5 @@ pub struct Unit {
     pub display: &'static [(&'static str, f64)],
 }
 
-const DEG_PER_RAD: f64 = 180.0 / core::f64::consts::PI;
-
-/// Every unit the models use; the description lists the ones a model refers to.
-pub const UNITS: &[Unit] = &[
-    Unit { name: "rad", base: [0, 0, 0, 0, 0, 0, 0, 1], display: &[("deg", DEG_PER_RAD)] },
-    Unit { name: "rad/s", base: [0, 0, -1, 0, 0, 0, 0, 1], display: &[("deg/s", DEG_PER_RAD)] },
-    Unit { name: "rad/s2", base: [0, 0, -2, 0, 0, 0, 0, 1], display: &[("deg/s2", DEG_PER_RAD)] },
-    Unit { name: "V", base: [1, 2, -3, -1, 0, 0, 0, 0], display: &[] },
-    Unit { name: "V/s", base: [1, 2, -4, -1, 0, 0, 0, 0], display: &[] },
-    Unit { name: "V2.s", base: [2, 4, -5, -2, 0, 0, 0, 0], display: &[] },
-    Unit { name: "V2", base: [2, 4, -6, -2, 0, 0, 0, 0], display: &[] },
-    Unit { name: "rad2", base: [0, 0, 0, 0, 0, 0, 0, 2], display: &[] },
-    Unit { name: "s", base: [0, 0, 1, 0, 0, 0, 0, 0], display: &[] },
-    Unit { name: "rad2.s", base: [0, 0, 1, 0, 0, 0, 0, 2], display: &[] },
-    Unit { name: "kg", base: [1, 0, 0, 0, 0, 0, 0, 0], display: &[] },
-    Unit { name: "m", base: [0, 1, 0, 0, 0, 0, 0, 0], display: &[] },
-    Unit { name: "m/s2", base: [0, 1, -2, 0, 0, 0, 0, 0], display: &[] },
-    Unit { name: "kg.m2", base: [1, 2, 0, 0, 0, 0, 0, 0], display: &[] },
-    Unit { name: "N.m.s/rad", base: [1, 2, -1, 0, 0, 0, 0, -1], display: &[] },
-    Unit { name: "N.m/V", base: [0, 0, 1, 1, 0, 0, 0, 0], display: &[] },
-    Unit { name: "Hz", base: [0, 0, -1, 0, 0, 0, 0, 0], display: &[] },
-    Unit { name: "1/s", base: [0, 0, -1, 0, 0, 0, 0, 0], display: &[] },
-    Unit { name: "1/s2", base: [0, 0, -2, 0, 0, 0, 0, 0], display: &[] },
-];
-
-pub fn unit(name: &str) -> Option<&'static Unit> {
-    UNITS.iter().find(|u| u.name == name)
-}
+/// The units the core's own variables use (FMI 3.0's `time`), listed after a model's own.
+pub const CORE_UNITS: &[Unit] = &[Unit { name: "s", base: [0, 0, 1, 0, 0, 0, 0, 0], display: &[] }];

@@ -21,6 +21,12 @@ pub struct Project {
 
 const USAGE: &str = "[--lib PATH] [--win-lib PATH] [--out DIR] [--descriptions DIR]";
 
+/// The command of a library that needs nothing beyond its FMUs: `main` with the defaults
+/// (no committed descriptions, no other archives).
+pub fn package(library: &'static str, models: &'static [&'static ModelInfo]) {
+    main(&Project { command: "package", library, models, descriptions: None, after: |_, _, _| Ok(()) });
+}
+
 /// Parse the arguments, write every FMU of both versions and the project's own archives; on a
 /// failure print it and exit with status 1.
 pub fn main(project: &Project) {

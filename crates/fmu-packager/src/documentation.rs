@@ -1,7 +1,7 @@
 //! documentation/index.html of an FMU: the model's own notes (`ModelInfo::documentation`)
 //! followed by the variable table, both from the model's declared facts.
 
-use fmu_core::fmi3::description::{self as fmi3, TIME};
+use fmu_core::fmi3::description as fmi3;
 use fmu_core::model::ModelInfo;
 use fmu_core::model_description::{guid, real_text};
 use fmu_core::variables::Type;
@@ -10,13 +10,21 @@ use crate::Fmi;
 /// The paragraph on the FMU's standard: version, interfaces, identity, and for FMI 3.0 the
 /// variables that are not in the table.
 fn standard(info: &ModelInfo, fmi: Fmi) -> String {
+    let (cs, me) = (info.interfaces.co_simulation, info.interfaces.model_exchange);
+    let interfaces = |co_simulation: &str| match (cs, me) {
+        (true, true) => format!("{co_simulation} and Model Exchange"),
+        (true, false) => co_simulation.to_string(),
+        (false, _) => "Model Exchange".to_string(),
+    };
     match fmi {
-        Fmi::V2 => format!("FMI 2.0 Co-Simulation and Model Exchange, GUID <code>{}</code>.", guid(info)),
+        Fmi::V2 => format!("FMI 2.0 {}, GUID <code>{}</code>.", interfaces("Co-Simulation"), guid(info)),
         Fmi::V3 => {
             let mut s = format!(
-                "FMI 3.0 Co-Simulation (with Event Mode) and Model Exchange, instantiationToken <code>{}</code>. \
-                 Beside the table below: the independent variable <code>time</code> (value reference {TIME})",
-                fmi3::instantiation_token(info)
+                "FMI 3.0 {}, instantiationToken <code>{}</code>. \
+                 Beside the table below: the independent variable <code>time</code> (value reference {})",
+                interfaces("Co-Simulation (with Event Mode)"),
+                fmi3::instantiation_token(info),
+                info.time
             );
             if let Some(c) = &info.clock {
                 s.push_str(&format!(
@@ -24,14 +32,14 @@ fn standard(info: &ModelInfo, fmi: Fmi) -> String {
                      its interval is the parameter <code>{}</code>, read with fmi3GetIntervalDecimal)",
                     c.name,
                     c.vr,
-                    info.variables[c.period as usize].name
+                    info.variable(c.period).map_or("?", |v| v.name)
                 ));
             }
             if info.event_indicators > 0 {
                 s.push_str(&format!(
                     ", and the event indicators <code>event_indicator_1</code>.. (value references {}..{}, as fmi3GetEventIndicators returns them)",
-                    fmi3::event_indicator_vr(0),
-                    fmi3::event_indicator_vr(info.event_indicators - 1)
+                    fmi3::event_indicator_vr(info, 0),
+                    fmi3::event_indicator_vr(info, info.event_indicators - 1)
                 ));
             }
             s.push('.');
@@ -50,7 +58,8 @@ pub fn index_html(info: &ModelInfo, fmi: Fmi) -> String {
         let start = match (v.ty, v.start) {
             (_, None) => String::new(),
             (Type::Boolean, Some(s)) => (s != 0.0).to_string(),
-            (Type::Real, Some(s)) => real_text(s),
+            (Type::Float64, Some(s)) => real_text(s),
+            (Type::Int32, Some(s)) => format!("{}", s as i64),
         };
         rows.push_str(&format!(
             "<tr><td>{}</td><td><code>{}</code></td><td>{:?}</td><td>{:?}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",

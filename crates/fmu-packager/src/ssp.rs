@@ -117,7 +117,8 @@ fn kind(c: Causality) -> &'static str {
 
 fn type_element(t: Type) -> &'static str {
     match t {
-        Type::Real => "<ssc:Real/>",
+        Type::Float64 => "<ssc:Real/>",
+        Type::Int32 => "<ssc:Integer/>",
         Type::Boolean => "<ssc:Boolean/>",
     }
 }
@@ -135,7 +136,7 @@ fn variable<'a>(info: &'a ModelInfo, name: &str) -> Option<&'a Variable> {
 fn component(out: &mut String, name: &str, info: &ModelInfo, parameters: &[(&str, f64)], parameter_set: &str) -> Result<(), String> {
     for (p, _) in parameters {
         let v = variable(info, p).ok_or(format!("{} has no variable {p}", info.model_identifier))?;
-        if v.causality != Causality::Parameter || v.ty != Type::Real {
+        if v.causality != Causality::Parameter || v.ty != Type::Float64 {
             return Err(format!("{}.{p} is not a Real parameter", info.model_identifier));
         }
     }

@@ -137,7 +137,7 @@ unsafe fn set_values<M: Model, T: Copy>(c: Component, function: &'static str, ty
 }
 
 pub unsafe fn fmi2GetReal<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *mut Real) -> c_int {
-    unsafe { get_values::<M, _>(c, "fmi2GetReal", Type::Real, vr, n, value, |x| x) }
+    unsafe { get_values::<M, _>(c, "fmi2GetReal", Type::Float64, vr, n, value, |x| x) }
 }
 
 pub unsafe fn fmi2GetBoolean<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *mut Boolean) -> c_int {
@@ -145,28 +145,28 @@ pub unsafe fn fmi2GetBoolean<M: Model>(c: Component, vr: *const ValueReference, 
 }
 
 pub unsafe fn fmi2SetReal<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *const Real) -> c_int {
-    unsafe { set_values::<M, _>(c, "fmi2SetReal", Type::Real, vr, n, value, |x| x) }
+    unsafe { set_values::<M, _>(c, "fmi2SetReal", Type::Float64, vr, n, value, |x| x) }
 }
 
 pub unsafe fn fmi2SetBoolean<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *const Boolean) -> c_int {
     unsafe { set_values::<M, _>(c, "fmi2SetBoolean", Type::Boolean, vr, n, value, |x| if x != 0 { 1.0 } else { 0.0 }) }
 }
 
-/// The models have no Integer or String variables: any value reference is unknown.
+/// The models have no String variables: any value reference is unknown.
 unsafe fn no_variables_of_type<M: Model>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, mask: u32) -> c_int {
     with(unsafe { instance::<M>(c, Version::Fmi2) }, function, |inst| unsafe { skin::no_variables_of_type(inst, function, vr, n, inst.check(function, mask)) })
 }
 
-pub unsafe fn fmi2GetInteger<M: Model>(c: Component, vr: *const ValueReference, n: usize, _value: *mut Integer) -> c_int {
-    unsafe { no_variables_of_type::<M>(c, "fmi2GetInteger", vr, n, allowed::GET) }
+pub unsafe fn fmi2GetInteger<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *mut Integer) -> c_int {
+    unsafe { get_values::<M, _>(c, "fmi2GetInteger", Type::Int32, vr, n, value, |x| x as Integer) }
 }
 
 pub unsafe fn fmi2GetString<M: Model>(c: Component, vr: *const ValueReference, n: usize, _value: *mut *const c_char) -> c_int {
     unsafe { no_variables_of_type::<M>(c, "fmi2GetString", vr, n, allowed::GET) }
 }
 
-pub unsafe fn fmi2SetInteger<M: Model>(c: Component, vr: *const ValueReference, n: usize, _value: *const Integer) -> c_int {
-    unsafe { no_variables_of_type::<M>(c, "fmi2SetInteger", vr, n, allowed::SET) }
+pub unsafe fn fmi2SetInteger<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *const Integer) -> c_int {
+    unsafe { set_values::<M, _>(c, "fmi2SetInteger", Type::Int32, vr, n, value, |x| x as f64) }
 }
 
 pub unsafe fn fmi2SetString<M: Model>(c: Component, vr: *const ValueReference, n: usize, _value: *const *const c_char) -> c_int {
@@ -315,7 +315,7 @@ pub unsafe fn fmi2NewDiscreteStates<M: Model>(c: Component, info: *mut EventInfo
         };
         *info = EventInfo {
             new_discrete_states_needed: 0,
-            terminate_simulation: (status == Status::Discard) as Boolean,
+            terminate_simulation: (status == Status::Discard || update.is_some_and(|u| u.terminate)) as Boolean,
             nominals_of_continuous_states_changed: 0,
             values_of_continuous_states_changed: update.is_some_and(|u| u.states_changed) as Boolean,
             next_event_time_defined: update.and_then(|u| u.next_event_time).is_some() as Boolean,

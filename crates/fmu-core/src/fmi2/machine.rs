@@ -97,7 +97,12 @@ pub fn directional_derivative<M: Model>(inst: &mut Instance<M>, unknowns: &[Valu
 pub fn do_step<M: Model>(inst: &mut Instance<M>, t: f64, h: f64) -> Outcome {
     const F: &str = "fmi2DoStep";
     inst.check_for(F, Interface::CoSimulation, allowed::DO_STEP)?;
-    let r = inst.do_step(F, t, h);
+    let mut r = inst.do_step(F, t, h);
+    // The model asked to end the simulation at an event inside the step: fmi2Discard, with
+    // fmi2Terminated and fmi2LastSuccessfulTime (the event's time) to say so.
+    if r.is_ok() && inst.terminate_requested {
+        r = Err(inst.fail(F, Status::Discard, &format!("the model asks to end the simulation at t = {} (fmi2GetBooleanStatus(fmi2Terminated))", inst.time())));
+    }
     if r == Err(Status::Discard) {
         inst.state = State::StepFailed;
     }
@@ -120,12 +125,12 @@ pub fn real_status<M: Model>(inst: &Instance<M>, kind: i32) -> Result<f64, Statu
     }
 }
 
-/// fmi2GetBooleanStatus: the slave never asks to end the simulation.
+/// fmi2GetBooleanStatus: fmi2Terminated, whether the model asked to end the simulation.
 pub fn boolean_status<M: Model>(inst: &Instance<M>, kind: i32) -> Result<bool, Status> {
     const F: &str = "fmi2GetBooleanStatus";
     inst.check_for(F, Interface::CoSimulation, allowed::STATUS)?;
     if kind == crate::status::TERMINATED {
-        Ok(false)
+        Ok(inst.terminate_requested)
     } else {
         Err(inst.fail(F, Status::Discard, &format!("status kind {kind} is not provided")))
     }

@@ -5,26 +5,20 @@
 //! independent variable `time`, a ModelStructure by value reference, and the FMI 3.0
 //! capability flags.
 
-use crate::model::{ModelInfo, SampleClock};
-use crate::model_description::{self as md, Document, Header, InterfaceBase, Shared, VariableAttributes, real_text};
+use crate::model::{CoSimulation as Advance, ModelInfo, SampleClock};
+use crate::model_description::{self as md, Document, Header, InterfaceBase, Range, Shared, VariableAttributes, real_text};
 use crate::variables::{Type, ValueReference, Variable};
 use serde::Serialize;
 
-/// The value reference of the independent variable `time` (FMI 3.0 §2.4.7.4: exactly one
-/// variable has causality `independent`). It lies outside every variable table, as the sample
-/// clock's does: time is the instance's, not a model value.
-pub const TIME: ValueReference = 1001;
 const TIME_UNIT: &str = "s";
 
-/// The value reference of the first event indicator; indicator `k` (0-based, in the order of
-/// `Model::event_indicators`) is `FIRST_EVENT_INDICATOR + k`. FMI 3.0 lists event indicators
-/// as variables (§2.4.8, `<EventIndicator>`: "dummy variables have to be introduced" where an
-/// indicator is not a variable of the model); ours are computed by `Model::event_indicators`
-/// and have no slot in the value array, so they lie outside the tables like `TIME`.
-pub const FIRST_EVENT_INDICATOR: ValueReference = 1002;
-
-pub fn event_indicator_vr(k: usize) -> ValueReference {
-    FIRST_EVENT_INDICATOR + k as ValueReference
+/// The value reference of event indicator `k` (0-based, in the order of
+/// `Model::event_indicators`): `ModelInfo::first_event_indicator + k`. Ours are computed by
+/// `Model::event_indicators` and have no slot in the value array, as `time` has none: the
+/// independent variable (FMI 3.0 §2.4.7.4: exactly one variable has causality `independent`)
+/// is the instance's time, not a model value.
+pub fn event_indicator_vr(info: &ModelInfo, k: usize) -> ValueReference {
+    info.first_event_indicator + k as ValueReference
 }
 
 #[derive(Serialize)]
@@ -69,6 +63,8 @@ struct CoSimulation<'a> {
     common: Common<'a>,
     #[serde(rename = "@canHandleVariableCommunicationStepSize")]
     variable_step: bool,
+    #[serde(rename = "@fixedInternalStepSize", skip_serializing_if = "Option::is_none")]
+    fixed_internal_step: Option<String>,
     #[serde(rename = "@maxOutputDerivativeOrder")]
     max_output_derivative_order: u32,
     #[serde(rename = "@providesIntermediateUpdate")]
@@ -92,6 +88,7 @@ struct ModelVariables<'a> {
 #[derive(Serialize)]
 enum VariableElem<'a> {
     Float64(Float64Elem<'a>),
+    Int32(Int32Elem<'a>),
     Boolean(BooleanElem<'a>),
     Clock(ClockElem<'a>),
 }
@@ -104,11 +101,23 @@ struct Float64Elem<'a> {
     unit: Option<&'static str>,
     #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none")]
     display_unit: Option<&'static str>,
+    #[serde(flatten)]
+    range: Range,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
     start: Option<String>,
     /// The value reference of the state this is the derivative of.
     #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
     derivative: Option<ValueReference>,
+}
+
+#[derive(Serialize)]
+struct Int32Elem<'a> {
+    #[serde(flatten)]
+    attributes: VariableAttributes<'a>,
+    #[serde(flatten)]
+    range: Range,
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -149,22 +158,24 @@ struct Unknown {
 
 fn variable(v: &Variable) -> VariableElem<'_> {
     match v.ty {
-        Type::Real => VariableElem::Float64(Float64Elem {
+        Type::Float64 => VariableElem::Float64(Float64Elem {
             attributes: VariableAttributes::of(v),
             unit: v.unit,
             display_unit: v.display_unit,
+            range: Range::of(v),
             start: v.start.map(real_text),
             derivative: v.derivative_of,
         }),
+        Type::Int32 => VariableElem::Int32(Int32Elem { attributes: VariableAttributes::of(v), range: Range::of(v), start: v.start.map(md::integer_text) }),
         Type::Boolean => VariableElem::Boolean(BooleanElem { attributes: VariableAttributes::of(v), start: v.start.map(|s| s != 0.0) }),
     }
 }
 
-fn time() -> VariableElem<'static> {
+fn time(info: &ModelInfo) -> VariableElem<'static> {
     VariableElem::Float64(Float64Elem {
         attributes: VariableAttributes {
             name: "time",
-            vr: TIME,
+            vr: info.time,
             description: "Simulation time",
             causality: "independent",
             variability: "continuous",
@@ -172,6 +183,7 @@ fn time() -> VariableElem<'static> {
         },
         unit: Some(TIME_UNIT),
         display_unit: None,
+        range: Range::NONE,
         start: None,
         derivative: None,
     })
@@ -209,11 +221,11 @@ fn clock(c: &SampleClock) -> VariableElem<'_> {
     })
 }
 
-fn event_indicator(k: usize, name: &str) -> VariableElem<'_> {
+fn event_indicator<'a>(info: &ModelInfo, k: usize, name: &'a str) -> VariableElem<'a> {
     VariableElem::Float64(Float64Elem {
         attributes: VariableAttributes {
             name,
-            vr: event_indicator_vr(k),
+            vr: event_indicator_vr(info, k),
             description: "State event indicator (fmi3GetEventIndicators): an event occurs where it changes sign",
             causality: "local",
             variability: "continuous",
@@ -221,35 +233,36 @@ fn event_indicator(k: usize, name: &str) -> VariableElem<'_> {
         },
         unit: None,
         display_unit: None,
+        range: Range::NONE,
         start: None,
         derivative: None,
     })
 }
 
-/// The `dependencies` of `v` by value reference, with `TIME` where it depends on time (the
-/// independent variable is a known, §2.4.8; it sorts last).
-fn dependencies(v: &Variable) -> Option<String> {
+/// The `dependencies` of `v` by value reference, with `time` (value reference `time`) where
+/// it depends on time (the independent variable is a known, §2.4.8; it is listed last).
+fn dependencies(v: &Variable, time: ValueReference) -> Option<String> {
     let list = md::dependency_list(v, |vr| vr as usize)?;
     Some(match (v.depends_on_time, list.is_empty()) {
         (false, _) => list,
-        (true, true) => TIME.to_string(),
-        (true, false) => format!("{list} {TIME}"),
+        (true, true) => time.to_string(),
+        (true, false) => format!("{list} {time}"),
     })
 }
 
-fn unknowns(list: &[&Variable], with_dependencies: bool) -> Vec<Unknown> {
-    let unknown = |v: &&Variable| Unknown { vr: v.vr, dependencies: if with_dependencies { dependencies(v) } else { None } };
+fn unknowns(info: &ModelInfo, list: &[&Variable], with_dependencies: bool) -> Vec<Unknown> {
+    let unknown = |v: &&Variable| Unknown { vr: v.vr, dependencies: if with_dependencies { dependencies(v, info.time) } else { None } };
     list.iter().map(unknown).collect()
 }
 
 fn structure(info: &ModelInfo) -> ModelStructure {
     let listed = md::listed(info);
     ModelStructure {
-        outputs: unknowns(&listed.outputs, true),
-        derivatives: unknowns(&listed.derivatives, true),
-        initial_unknowns: unknowns(&listed.initial_unknowns, false),
+        outputs: unknowns(info, &listed.outputs, true),
+        derivatives: unknowns(info, &listed.derivatives, true),
+        initial_unknowns: unknowns(info, &listed.initial_unknowns, false),
         // Their dependencies would be for debugging only (§2.4.8); left out.
-        event_indicators: (0..info.event_indicators).map(|k| Unknown { vr: event_indicator_vr(k), dependencies: None }).collect(),
+        event_indicators: (0..info.event_indicators).map(|k| Unknown { vr: event_indicator_vr(info, k), dependencies: None }).collect(),
     }
 }
 
@@ -262,28 +275,32 @@ fn render(info: &ModelInfo, token: &str) -> String {
         adjoint_derivatives: info.directional_derivatives,
         per_element_dependencies: false,
     };
-    let mut variables = vec![time()];
+    let mut variables = vec![time(info)];
     variables.extend(info.variables.iter().map(variable));
     variables.extend(info.clock.as_ref().map(clock));
     let indicator_names: Vec<String> = (1..=info.event_indicators).map(|k| format!("event_indicator_{k}")).collect();
-    variables.extend(indicator_names.iter().enumerate().map(|(k, name)| event_indicator(k, name)));
+    variables.extend(indicator_names.iter().enumerate().map(|(k, name)| event_indicator(info, k, name)));
     let description = Document {
         header: Header::new(info, "3.0", Token { instantiation_token: token }, None),
-        model_exchange: ModelExchange {
+        model_exchange: info.interfaces.model_exchange.then_some(ModelExchange {
             common,
             needs_completed_integrator_step: false,
             evaluate_discrete_states: false,
-        },
-        co_simulation: CoSimulation {
+        }),
+        co_simulation: info.interfaces.co_simulation.then_some(CoSimulation {
             common,
             variable_step: true,
+            fixed_internal_step: match info.co_simulation {
+                Advance::Own => None,
+                Advance::FromModelExchange { step } => Some(real_text(step)),
+            },
             max_output_derivative_order: 0,
             intermediate_update: false,
             might_return_early: false,
             return_early_after_intermediate_update: false,
             has_event_mode: true,
             evaluate_discrete_states: false,
-        },
+        }),
         shared: Shared::new(info, &[TIME_UNIT], "fmi3"),
         variables: ModelVariables { variables },
         structure: structure(info),
@@ -308,9 +325,9 @@ mod tests {
     #[test]
     fn time_is_listed_last_among_the_dependencies() {
         let y = Variable::output(3, "y", "an output");
-        assert_eq!(dependencies(&y.depends_on(&[2, 0])), Some("0 2".into()));
-        assert_eq!(dependencies(&y.depends_on(&[2, 0]).and_time()), Some(format!("0 2 {TIME}")));
-        assert_eq!(dependencies(&y.and_time()), Some(TIME.to_string()));
-        assert_eq!(dependencies(&y), Some(String::new()));
+        assert_eq!(dependencies(&y.depends_on(&[2, 0]), 7), Some("0 2".into()));
+        assert_eq!(dependencies(&y.depends_on(&[2, 0]).and_time(), 7), Some("0 2 7".into()));
+        assert_eq!(dependencies(&y.and_time(), 7), Some("7".into()));
+        assert_eq!(dependencies(&y, 7), Some(String::new()));
     }
 }

@@ -45,10 +45,11 @@ macro_rules! __fmi3_exports {
             fmi3SetFloat64(c: t::Component, vr: *const t::ValueReference, n: usize, values: *const f64, n_values: usize);
             fmi3GetBoolean(c: t::Component, vr: *const t::ValueReference, n: usize, values: *mut bool, n_values: usize);
             fmi3SetBoolean(c: t::Component, vr: *const t::ValueReference, n: usize, values: *const u8, n_values: usize);
+            fmi3GetInt32(c: t::Component, vr: *const t::ValueReference, n: usize, values: *mut i32, n_values: usize);
+            fmi3SetInt32(c: t::Component, vr: *const t::ValueReference, n: usize, values: *const i32, n_values: usize);
             fmi3GetBinary(c: t::Component, vr: *const t::ValueReference, n: usize, value_sizes: *mut usize, values: *mut *const u8, n_values: usize);
             fmi3GetFloat32(c: t::Component, vr: *const t::ValueReference, n: usize, values: *mut f32, n_values: usize);
             fmi3GetInt16(c: t::Component, vr: *const t::ValueReference, n: usize, values: *mut i16, n_values: usize);
-            fmi3GetInt32(c: t::Component, vr: *const t::ValueReference, n: usize, values: *mut i32, n_values: usize);
             fmi3GetInt64(c: t::Component, vr: *const t::ValueReference, n: usize, values: *mut i64, n_values: usize);
             fmi3GetInt8(c: t::Component, vr: *const t::ValueReference, n: usize, values: *mut i8, n_values: usize);
             fmi3GetString(c: t::Component, vr: *const t::ValueReference, n: usize, values: *mut *const t::c_char, n_values: usize);
@@ -59,7 +60,6 @@ macro_rules! __fmi3_exports {
             fmi3SetBinary(c: t::Component, vr: *const t::ValueReference, n: usize, value_sizes: *const usize, values: *const *const u8, n_values: usize);
             fmi3SetFloat32(c: t::Component, vr: *const t::ValueReference, n: usize, values: *const f32, n_values: usize);
             fmi3SetInt16(c: t::Component, vr: *const t::ValueReference, n: usize, values: *const i16, n_values: usize);
-            fmi3SetInt32(c: t::Component, vr: *const t::ValueReference, n: usize, values: *const i32, n_values: usize);
             fmi3SetInt64(c: t::Component, vr: *const t::ValueReference, n: usize, values: *const i64, n_values: usize);
             fmi3SetInt8(c: t::Component, vr: *const t::ValueReference, n: usize, values: *const i8, n_values: usize);
             fmi3SetString(c: t::Component, vr: *const t::ValueReference, n: usize, values: *const *const t::c_char, n_values: usize);

@@ -225,11 +225,11 @@ unsafe fn set_values<M: Model, T: Copy>(c: Component, function: &'static str, ty
 }
 
 pub unsafe fn fmi3GetFloat64<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *mut f64, n_values: usize) -> c_int {
-    unsafe { get_values::<M, _>(c, "fmi3GetFloat64", Type::Real, vr, n, values, n_values, |x| x) }
+    unsafe { get_values::<M, _>(c, "fmi3GetFloat64", Type::Float64, vr, n, values, n_values, |x| x) }
 }
 
 pub unsafe fn fmi3SetFloat64<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *const f64, n_values: usize) -> c_int {
-    unsafe { set_values::<M, _>(c, "fmi3SetFloat64", Type::Real, vr, n, values, n_values, |x| x) }
+    unsafe { set_values::<M, _>(c, "fmi3SetFloat64", Type::Float64, vr, n, values, n_values, |x| x) }
 }
 
 /// fmi3Boolean is C's `bool`, one byte; read as a byte, so that no value is undefined.
@@ -239,6 +239,14 @@ pub unsafe fn fmi3GetBoolean<M: Model>(c: Component, vr: *const ValueReference, 
 
 pub unsafe fn fmi3SetBoolean<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *const u8, n_values: usize) -> c_int {
     unsafe { set_values::<M, _>(c, "fmi3SetBoolean", Type::Boolean, vr, n, values, n_values, |x| if x != 0 { 1.0 } else { 0.0 }) }
+}
+
+pub unsafe fn fmi3GetInt32<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *mut i32, n_values: usize) -> c_int {
+    unsafe { get_values::<M, _>(c, "fmi3GetInt32", Type::Int32, vr, n, values, n_values, |x| x as i32) }
+}
+
+pub unsafe fn fmi3SetInt32<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *const i32, n_values: usize) -> c_int {
+    unsafe { set_values::<M, _>(c, "fmi3SetInt32", Type::Int32, vr, n, values, n_values, |x| x as f64) }
 }
 
 /// The types the models have no variables of: every value reference is unknown.
@@ -260,7 +268,6 @@ untyped! {
     fmi3GetUInt8(_values: *mut u8, _n_values: usize) true;
     fmi3GetInt16(_values: *mut i16, _n_values: usize) true;
     fmi3GetUInt16(_values: *mut u16, _n_values: usize) true;
-    fmi3GetInt32(_values: *mut i32, _n_values: usize) true;
     fmi3GetUInt32(_values: *mut u32, _n_values: usize) true;
     fmi3GetInt64(_values: *mut i64, _n_values: usize) true;
     fmi3GetUInt64(_values: *mut u64, _n_values: usize) true;
@@ -271,7 +278,6 @@ untyped! {
     fmi3SetUInt8(_values: *const u8, _n_values: usize) false;
     fmi3SetInt16(_values: *const i16, _n_values: usize) false;
     fmi3SetUInt16(_values: *const u16, _n_values: usize) false;
-    fmi3SetInt32(_values: *const i32, _n_values: usize) false;
     fmi3SetUInt32(_values: *const u32, _n_values: usize) false;
     fmi3SetInt64(_values: *const i64, _n_values: usize) false;
     fmi3SetUInt64(_values: *const u64, _n_values: usize) false;
@@ -607,7 +613,7 @@ pub unsafe fn fmi3UpdateDiscreteStates<M: Model>(
             let next = update.and_then(|u| u.next_event_time);
             for (p, value) in outputs.into_iter().zip([
                 false,
-                status == Status::Discard,
+                status == Status::Discard || update.is_some_and(|u| u.terminate),
                 false,
                 update.is_some_and(|u| u.states_changed),
                 next.is_some(),
@@ -725,7 +731,7 @@ pub unsafe fn fmi3DoStep<M: Model>(
             // Event mode: a step that ends at the sample clock's tick asks for Event Mode. No
             // early return; a discarded step stays at its start.
             *event_handling_needed = r.is_ok() && inst.at_tick();
-            *terminate_simulation = false;
+            *terminate_simulation = r.is_ok() && inst.terminate_requested;
             *early_return = false;
             *last_successful_time = inst.time();
             outcome(r)

@@ -119,18 +119,18 @@ crate::skin::checked_calls! {
 /// indicator variable the model's event indicator.
 pub fn get<T, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T + Copy) -> Outcome {
     inst.check(function, allowed::GET)?;
-    let outside = |vr: ValueReference| vr as usize >= M::INFO.variables.len();
-    if ty != Type::Real || !vrs.iter().any(|&vr| outside(vr)) {
+    let first = M::INFO.first_event_indicator;
+    let indicators = M::INFO.event_indicators;
+    let special = |vr: ValueReference| vr == M::INFO.time || (first..first + indicators as ValueReference).contains(&vr);
+    if ty != Type::Float64 || !vrs.iter().any(|&vr| special(vr)) {
         return inst.get(function, ty, vrs, out, conv);
     }
-    let first = super::description::FIRST_EVENT_INDICATOR;
-    let indicators = inst.number_of_event_indicators();
     for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
-        if vr == super::description::TIME {
+        if vr == M::INFO.time {
             *o = conv(inst.time());
-        } else if (first..first + indicators as ValueReference).contains(&vr) {
-            let mut z = [0.0; 16];
-            inst.get_event_indicators(function, &mut z[..indicators])?;
+        } else if special(vr) {
+            let mut z = vec![0.0; indicators];
+            inst.get_event_indicators(function, &mut z)?;
             *o = conv(z[(vr - first) as usize]);
         } else {
             inst.get(function, ty, std::slice::from_ref(&vr), std::slice::from_mut(o), conv)?;
@@ -141,7 +141,7 @@ pub fn get<T, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &
 
 pub fn set<T: Copy, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
     inst.check(function, allowed::SET)?;
-    if let Some(&time) = vrs.iter().find(|&&vr| vr == super::description::TIME) {
+    if let Some(&time) = vrs.iter().find(|&&vr| vr == M::INFO.time) {
         return Err(inst.fail(function, Status::Error, &format!("value reference {time} is the independent variable time: it cannot be set")));
     }
     inst.set(function, ty, vrs, values, conv)
@@ -180,13 +180,13 @@ pub fn adjoint_derivative<M: Model>(inst: &mut Instance<M>, unknowns: &[ValueRef
 /// states and time.
 pub fn dependencies<M: Model>(inst: &Instance<M>, function: &str, vr: ValueReference) -> Result<Vec<ValueReference>, Status> {
     inst.check(function, allowed::ANY)?;
-    let first = super::description::FIRST_EVENT_INDICATOR;
+    let first = M::INFO.first_event_indicator;
     if (first..first + inst.number_of_event_indicators() as ValueReference).contains(&vr) {
         let inputs = M::INFO.variables.iter().filter(|v| v.causality == crate::variables::Causality::Input).map(|v| v.vr);
-        return Ok(inputs.chain(M::INFO.states.iter().copied()).chain([super::description::TIME]).collect());
+        return Ok(inputs.chain(M::INFO.states.iter().copied()).chain([M::INFO.time]).collect());
     }
     let (list, on_time) = inst.dependencies(function, vr)?;
-    Ok(list.iter().copied().chain(on_time.then_some(super::description::TIME)).collect())
+    Ok(list.iter().copied().chain(on_time.then_some(M::INFO.time)).collect())
 }
 
 /// Functions of a capability the FMUs do not declare, or of states never entered: refused in
