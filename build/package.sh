@@ -10,7 +10,8 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 # The examples under examples/, each a library of its own packaged by its own command.
-examples=(bouncing-ball dahlquist stair van-der-pol)
+# Found by their manifests, so that a new example needs no line here.
+mapfile -t examples < <(for m in "$root"/examples/*/Cargo.toml; do sed -n 's/^name = "\(.*\)"$/\1/p' "$m" | head -n1; done)
 cargo build --release --workspace --quiet
 cargo build --release --quiet --examples "${examples[@]/#/-p}"
 # Packaging needs the mingw linker only; the tests (build/test.sh) also set up wine.

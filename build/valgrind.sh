@@ -11,13 +11,13 @@ cd "$root"
 command -v valgrind >/dev/null || { echo "valgrind is not installed" >&2; exit 1; }
 cargo build --quiet
 mapfile -t bins < <(cargo test --no-run --message-format=json --test ffi --test state_machine --test fmu_state --test robustness --test random_calls --test model_exchange --test hostile_arguments --test fmi3 --test fmi3_state_machine \
-  --test fmi3_random_calls --test caught_panic --test fmi3_caught_panic --test daq 2>/dev/null |
+  --test fmi3_random_calls --test caught_panic --test fmi3_caught_panic --test daq --test every_fmu 2>/dev/null |
   python3 -c 'import sys, json
 for line in sys.stdin:
     m = json.loads(line)
     if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["kind"] == ["test"]:
         print(m["executable"])')
-[ "${#bins[@]}" -eq 13 ] || { echo "expected 13 test binaries, found ${#bins[@]}" >&2; exit 1; }
+[ "${#bins[@]}" -eq 14 ] || { echo "expected 14 test binaries, found ${#bins[@]}" >&2; exit 1; }
 export AERO_FMU_RANDOM_CASES="${AERO_FMU_RANDOM_CASES:-8}"
 export AERO_FMU_LOOP_SECONDS="${AERO_FMU_LOOP_SECONDS:-1}"
 for b in "${bins[@]}"; do

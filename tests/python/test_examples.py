@@ -22,8 +22,17 @@ from scipy.integrate import solve_ivp
 import run_report
 from conftest import FMU_DIR, REPO
 
-EXAMPLES = ["BouncingBall", "Dahlquist", "Stair", "VanDerPol"]
+EXAMPLES = ["BouncingBall", "Dahlquist", "Feedthrough", "Stair", "VanDerPol"]
 VERSIONS = {"fmi2": "", "fmi3": "fmi3"}
+
+
+# What the re-exports leave out: FMI 3.0 BouncingBall's h_ft, an Alias of h in feet, and
+# Feedthrough's Enumeration_output, since fmu-core has no aliases and no enumeration types.
+NOT_DECLARED = {
+    ("BouncingBall", "fmi3"): ["h_ft"],
+    ("Feedthrough", "fmi2"): ["Enumeration_output"],
+    ("Feedthrough", "fmi3"): ["Enumeration_output"],
+}
 
 
 def fmu(model: str, version: str) -> str:
@@ -55,9 +64,8 @@ def test_model_exchange_agrees_with_the_reference_fmu(model, version):
     experiment = read_model_description(path).defaultExperiment
     names, expected = reference(model, version)
     ours_names = {v.name for v in read_model_description(path).modelVariables}
-    # FMI 3.0 BouncingBall declares h_ft, an Alias of h in feet, which fmu-core does not declare.
     columns = [i for i, n in enumerate(names) if i == 0 or n in ours_names]
-    assert [n for n in names[1:] if n not in ours_names] == (["h_ft"] if (model, version) == ("BouncingBall", "fmi3") else [])
+    assert [n for n in names[1:] if n not in ours_names] == NOT_DECLARED.get((model, version), [])
     expected = expected[:, columns]
     h = float(experiment.stepSize)
     result = simulate_fmu(path, fmi_type="ModelExchange", solver="Euler", step_size=h, output_interval=h,
@@ -123,3 +131,98 @@ def test_van_der_pol_co_simulation_agrees_with_scipy(version):
     error = np.max(np.abs(np.column_stack([r["x0"], r["x1"]]) - exact.y.T))
     run_report.LINES.append(f"VanDerPol {version} CS vs scipy DOP853 (rtol 1e-13): max abs error {error:.1e}")
     assert error < 1e-9
+
+
+# Feedthrough through the whole range of every type: the extremes of each integer type (the
+# 64-bit ones beyond 2^53, where a double would round), a Float32 that is not a double's
+# rounding, a non-ASCII String and a Binary with NUL and 0xff bytes.
+FMI3_VALUES = {
+    "Float32": ("Float32_continuous_input", "Float32_continuous_output", [np.float32(1.1)]),
+    "Float64": ("Float64_continuous_input", "Float64_continuous_output", [-1.25e-300]),
+    "Int8": ("Int8_input", "Int8_output", [-128]),
+    "UInt8": ("UInt8_input", "UInt8_output", [255]),
+    "Int16": ("Int16_input", "Int16_output", [-32768]),
+    "UInt16": ("UInt16_input", "UInt16_output", [65535]),
+    "Int32": ("Int32_input", "Int32_output", [-2147483648]),
+    "UInt32": ("UInt32_input", "UInt32_output", [4294967295]),
+    "Int64": ("Int64_input", "Int64_output", [-(2 ** 63) + 1]),
+    "UInt64": ("UInt64_input", "UInt64_output", [2 ** 64 - 1]),
+    "Boolean": ("Boolean_input", "Boolean_output", [True]),
+    "String": ("String_input", "String_output", ["Grüße, FMI!"]),
+    "Binary": ("Binary_input", "Binary_output", [b"\x00\xff\x00 bytes"]),
+}
+
+
+def instantiate(version: str):
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+    path = fmu("Feedthrough", version)
+    md = read_model_description(path)
+    cls = FMU3Slave if version == "fmi3" else FMU2Slave
+    slave = cls(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier)
+    slave.instantiate()
+    return slave, {v.name: v.valueReference for v in md.modelVariables}
+
+
+def test_feedthrough_fmi3_passes_every_type_through_exactly():
+    slave, vr = instantiate("fmi3")
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    # The start values first: the outputs follow them before any input is set.
+    assert slave.getString([vr["String_output"]]) == ["Set me!"]
+    assert slave.getBinary([vr["Binary_output"]]) == [b"foo"]
+    for ty, (i, o, value) in FMI3_VALUES.items():
+        getattr(slave, f"set{ty}")([vr[i]], value)
+    slave.doStep(0.0, 0.1)
+    state = slave.getFMUState()
+    for ty, (i, o, value) in FMI3_VALUES.items():
+        got = getattr(slave, f"get{ty}")([vr[o]])
+        assert list(got) == value, (ty, got, value)
+    # An FMU state, serialized and restored after the inputs changed, brings every value back.
+    blob = slave.serializeFMUState(state)
+    slave.setInt64([vr["Int64_input"]], [7])
+    slave.setString([vr["String_input"]], ["changed"])
+    slave.setFMUState(slave.deserializeFMUState(blob))
+    assert list(slave.getInt64([vr["Int64_output"]])) == FMI3_VALUES["Int64"][2]
+    assert slave.getString([vr["String_output"]]) == ["Grüße, FMI!"]
+    slave.freeFMUState(state)
+    slave.terminate()
+    slave.freeInstance()
+
+
+def test_feedthrough_fmi2_passes_its_types_through_and_lists_only_them():
+    slave, vr = instantiate("fmi2")
+    # FMI 2.0 has no Float32, Int8..UInt64 or Binary: those variables are not in its description.
+    assert "Int64_input" not in vr and "Binary_input" not in vr and "Float32_continuous_input" not in vr
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    slave.setReal([vr["Float64_continuous_input"]], [-1.25e-300])
+    slave.setInteger([vr["Int32_input"]], [-2147483648])
+    slave.setBoolean([vr["Boolean_input"]], [True])
+    slave.setString([vr["String_input"]], ["Grüße, FMI!"])
+    slave.doStep(0.0, 0.1)
+    assert slave.getReal([vr["Float64_continuous_output"]]) == [-1.25e-300]
+    assert slave.getInteger([vr["Int32_output"]]) == [-2147483648]
+    assert slave.getBoolean([vr["Boolean_output"]]) == [True]
+    assert slave.getString([vr["String_output"]]) == ["Grüße, FMI!".encode()]
+    slave.terminate()
+    slave.freeInstance()
+
+
+def test_feedthrough_fmi3_arrays_pass_through_in_row_major_order():
+    from fmpy.fmi1 import FMICallException
+    slave, vr = instantiate("fmi3")
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    slave.setFloat64([vr["Float64_vector_input"]], [1.5, -2.0, 3e-10])
+    slave.setInt32([vr["Int32_matrix_input"]], [1, 2, 3, -4])
+    slave.doStep(0.0, 0.1)
+    # An array's values come in order, and a scalar's after them in the same call.
+    assert slave.getFloat64([vr["Float64_vector_output"], vr["Float64_continuous_output"]], nValues=4) == [1.5, -2.0, 3e-10, 0.0]
+    assert slave.getInt32([vr["Int32_matrix_output"]], nValues=4) == [1, 2, 3, -4]
+    # nValues must count the elements: an error, after which the instance can only be freed.
+    with pytest.raises(FMICallException):
+        slave.getFloat64([vr["Float64_vector_output"]], nValues=1)
+    slave.freeInstance()

@@ -16,8 +16,9 @@ use crate::instance::{Interface, Since, State, TimeFloor, Version};
 const MAGIC: &[u8; 8] = b"AEROFMUS";
 /// 2: the plant's integrator no longer carries a step size. 3: the FMI version that saved it.
 /// 4: the earliest time fmi2SetTime / fmi3SetTime may set (`TimeFloor`). 5: the next time
-/// event of Co-Simulation from Model Exchange and the model's request to terminate.
-const VERSION: u32 = 5;
+/// event of Co-Simulation from Model Exchange and the model's request to terminate. 6: the
+/// String and Binary values.
+const VERSION: u32 = 6;
 
 #[derive(Clone, Debug, PartialEq)]
 #[repr(C)]
@@ -38,6 +39,8 @@ pub struct Snapshot {
     pub terminate_requested: bool,
     pub values: Vec<f64>,
     pub hidden: Vec<f64>,
+    /// The model's String and Binary values (`Model::bytes`).
+    pub bytes: Vec<Vec<u8>>,
 }
 
 // SAFETY: #[repr(C)] with the u64 tag first.
@@ -61,6 +64,7 @@ impl Snapshot {
             terminate_requested: false,
             values: Vec::new(),
             hidden: Vec::new(),
+            bytes: Vec::new(),
         }
     }
 
@@ -84,6 +88,11 @@ impl Snapshot {
             for x in list.iter() {
                 out.extend_from_slice(&x.to_le_bytes());
             }
+        }
+        out.extend_from_slice(&(self.bytes.len() as u32).to_le_bytes());
+        for b in &self.bytes {
+            out.extend_from_slice(&(b.len() as u64).to_le_bytes());
+            out.extend_from_slice(b);
         }
     }
 
@@ -158,6 +167,7 @@ impl Snapshot {
         let terminate = r.u8()?;
         let values = r.f64s()?;
         let hidden = r.f64s()?;
+        let bytes = r.byte_values()?;
         if !r.0.is_empty() || stop_defined > 1 || completed_defined > 1 || clock_active > 1 || event_defined > 1 || terminate > 1 {
             return Err("malformed payload".into());
         }
@@ -167,7 +177,7 @@ impl Snapshot {
             return Err("non-finite time".into());
         }
         let floor = TimeFloor { earliest, since, last_completed: (completed_defined == 1).then_some(completed) };
-        Ok(Snapshot { tag: Self::TAG, guid, version, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), floor, clock_active: clock_active == 1, next_time_event: (event_defined == 1).then_some(next_event), terminate_requested: terminate == 1, values, hidden })
+        Ok(Snapshot { tag: Self::TAG, guid, version, interface, state, time, stop_time: (stop_defined == 1).then_some(stop), floor, clock_active: clock_active == 1, next_time_event: (event_defined == 1).then_some(next_event), terminate_requested: terminate == 1, values, hidden, bytes })
     }
 }
 
@@ -201,6 +211,18 @@ impl<'a> Reader<'a> {
         }
         (0..n).map(|_| self.f64()).collect()
     }
+    fn byte_values(&mut self) -> Result<Vec<Vec<u8>>, String> {
+        let n = self.u32()? as usize;
+        if n > self.0.len() / 8 {
+            return Err("byte value count exceeds the bytes present".into());
+        }
+        (0..n)
+            .map(|_| {
+                let len = usize::try_from(self.u64()?).map_err(|_| "byte value too long".to_string())?;
+                Ok(self.take(len)?.to_vec())
+            })
+            .collect()
+    }
 }
 
 fn state_code(s: State) -> u8 {
@@ -220,7 +242,7 @@ mod tests {
     use super::*;
 
     fn sample() -> Snapshot {
-        Snapshot { state: State::StepComplete, time: 1.25, stop_time: Some(50.0), values: vec![1.0, -2.5, 3.0], hidden: vec![1e-3], ..Snapshot::new("{guid}") }
+        Snapshot { state: State::StepComplete, time: 1.25, stop_time: Some(50.0), values: vec![1.0, -2.5, 3.0], hidden: vec![1e-3], bytes: vec![b"Set me!".to_vec(), vec![], vec![0, 0xff]], ..Snapshot::new("{guid}") }
     }
 
     #[test]

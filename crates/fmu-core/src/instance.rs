@@ -12,6 +12,7 @@ use crate::model::{CoSimulation, Drive, EventUpdate, Model, SampleClock};
 use crate::status::Status;
 use crate::token::Token;
 use crate::variables::{Access, Causality, SetPhase, Type, ValueReference};
+use std::ffi::{CString, c_char};
 
 /// The states an instance can be in. Which functions each allows, and the transitions between
 /// them, are the skins' (FMI 2.0: Co-Simulation §4.2.4, Model Exchange §3.2.3, in
@@ -114,6 +115,9 @@ pub struct Instance<M: Model> {
     schedule: Schedule,
     /// The model's event update asked to end the simulation (terminateSimulation).
     pub terminate_requested: bool,
+    /// The NUL-terminated copies of the Strings the last fmi2GetString / fmi3GetString
+    /// returned, which stay valid until the next such call (FMI 3.0 §2.2.6.1).
+    strings: Vec<CString>,
     pub logger: Logger,
 }
 
@@ -187,6 +191,33 @@ unsafe impl<M: Model> Tagged for Instance<M> {
 impl<M: Model> Instance<M> {
     /// The FMI 2.0 GUID, which also names the model in its FMU states.
     pub const GUID: &'static str = Self::TOKENS[0].as_str();
+    /// The model has array variables: a value reference may stand for several values.
+    pub const HAS_ARRAYS: bool = M::INFO.has_arrays();
+
+    /// The number of values `vr` stands for: its elements, 1 for a scalar or an unknown
+    /// reference (which the checks refuse). A constant 1 for a model without arrays.
+    #[inline]
+    pub fn elements(vr: ValueReference) -> usize {
+        if Self::HAS_ARRAYS { M::INFO.variable(vr).map_or(1, |v| v.elements()) } else { 1 }
+    }
+
+    /// FMI 2.0: refuse the arrays among `vrs`, which its description does not list (the
+    /// FMI 3.0-only types are refused by their type).
+    pub fn refuse_arrays(&self, function: &str, vrs: &[ValueReference]) -> Result<(), Status> {
+        if !Self::HAS_ARRAYS {
+            return Ok(());
+        }
+        match vrs.iter().find(|&&vr| M::INFO.variable(vr).is_some_and(|v| !v.dimensions.is_empty())) {
+            Some(vr) => Err(self.fail(function, Status::Error, &format!("unknown value reference {vr}"))),
+            None => Ok(()),
+        }
+    }
+
+    /// The number of values `vrs` stand for (FMI 3.0's nValues).
+    pub fn count_values(vrs: &[ValueReference]) -> usize {
+        if Self::HAS_ARRAYS { vrs.iter().map(|&vr| Self::elements(vr)).sum() } else { vrs.len() }
+    }
+
     /// The FMI 3.0 instantiationToken.
     pub const INSTANTIATION_TOKEN: &'static str = Self::TOKENS[1].as_str();
     const TOKENS: &'static [Token; 2] = &[Token::of(M::INFO, 2), Token::of(M::INFO, 3)];
@@ -211,6 +242,7 @@ impl<M: Model> Instance<M> {
             interval_reported: None,
             schedule: Schedule::default(),
             terminate_requested: false,
+            strings: Vec::new(),
             logger,
         };
         inst.logger.log(Status::Ok, &format!("instantiated {} for {interface:?}", info.model_identifier));
@@ -304,7 +336,8 @@ impl<M: Model> Instance<M> {
 
     #[cold]
     fn wrong_reference(&self, function: &str, vr: ValueReference, ty: Type) -> Status {
-        match M::INFO.variable(vr) {
+        // FMI 2.0 knows only the variables its description lists.
+        match M::INFO.variable(vr).filter(|v| self.version == Version::Fmi3 || v.in_fmi2()) {
             Some(v) => self.fail(function, Status::Error, &format!("value reference {vr} ({}) is not of type {ty:?}", v.name)),
             None => self.fail(function, Status::Error, &format!("unknown value reference {vr}")),
         }
@@ -347,32 +380,26 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// fmi2Get*: `out[i]` receives the value of `vrs[i]` converted to the C type by `conv`,
-    /// in place, without a buffer: a first pass checks each reference and computes its class
-    /// if it is out of date (computing one class changes no value of another), a second reads.
-    /// A refused reference leaves `out` untouched. Reading states and inputs alone (the
-    /// plant's outputs) needs no model evaluation.
+    /// fmi2Get*, fmi3Get*: `out` receives the values of `vrs` in order (an array's elements
+    /// in row-major order) converted to the C type by `conv`, in place, without a buffer: a
+    /// first pass checks each reference and computes its class if it is out of date (computing
+    /// one class changes no value of another), a second reads. A refused reference leaves `out`
+    /// untouched. Reading states and inputs alone (the plant's outputs) needs no model
+    /// evaluation. `out` holds `count_values(vrs)` values (the skins check).
     pub fn get<T>(&mut self, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T) -> Outcome {
-        let required = Access::readable(ty);
-        for &vr in vrs {
-            let a = self.access_of(vr);
-            if !a.meets(required) {
-                return Err(self.wrong_reference(function, vr, ty));
-            }
-            if a.overlaps(self.stale) {
-                self.refresh_for(a);
-            }
-        }
+        self.readable(function, ty, vrs)?;
         // The value array is found once (a match over the models), not once per reference.
         let values = self.model.values();
-        for (&vr, o) in vrs.iter().zip(out) {
-            let x = values[vr as usize];
-            // Finite inputs far outside the physical range (say 1e300 rad) can overflow an
-            // output; say so rather than hand a NaN or Inf to the importer's solver.
-            if !x.is_finite() {
-                return Err(self.not_finite(function, vr, x));
+        let mut out = out.iter_mut();
+        for &vr in vrs {
+            for (&x, o) in values[vr as usize..][..Self::elements(vr)].iter().zip(out.by_ref()) {
+                // Finite inputs far outside the physical range (say 1e300 rad) can overflow an
+                // output; say so rather than hand a NaN or Inf to the importer's solver.
+                if !x.is_finite() && ty.is_float() {
+                    return Err(self.not_finite(function, vr, x));
+                }
+                *o = conv(x);
             }
-            *o = conv(x);
         }
         Ok(Status::Ok)
     }
@@ -383,30 +410,132 @@ impl<M: Model> Instance<M> {
         self.fail(function, Status::Error, &format!("{name} is not finite ({x}) for the current inputs and parameters"))
     }
 
-    /// fmi2Set*: the value of `vrs[i]` is `conv(values[i])`. Every one is checked before any
-    /// is written, so that a refused call changes nothing.
+    /// fmi2Set*, fmi3Set*: the values of `vrs` are `values` converted by `conv`, in the order
+    /// of `get`. Every one is checked before any is written, so that a refused call changes
+    /// nothing.
     pub fn set<T: Copy>(&mut self, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
         let required = Access::writable(ty, self.set_phase());
         let mut touches_parameters = false;
         let mut outside = false;
-        for (&vr, &value) in vrs.iter().zip(values) {
+        let mut given = values.iter();
+        for &vr in vrs {
             let a = self.access_of(vr);
-            let x = conv(value);
-            if !(a.meets(required) && x.is_finite()) {
-                return Err(self.refuse_set(function, vr, ty, x));
-            }
-            if a.ranged() {
-                outside |= self.check_range(function, vr, x)?;
+            for &value in given.by_ref().take(Self::elements(vr)) {
+                let x = conv(value);
+                if !(a.meets(required) && (x.is_finite() || !ty.is_float())) {
+                    return Err(self.refuse_set(function, vr, ty, x));
+                }
+                if a.ranged() {
+                    outside |= self.check_range(function, vr, x)?;
+                }
             }
             touches_parameters |= a.parameter();
         }
         let store = self.model.values_mut();
-        for (&vr, &value) in vrs.iter().zip(values) {
-            store[vr as usize] = conv(value);
+        let mut given = values.iter();
+        for &vr in vrs {
+            for (slot, &value) in store[vr as usize..][..Self::elements(vr)].iter_mut().zip(given.by_ref()) {
+                *slot = conv(value);
+            }
         }
         self.parameters_dirty |= touches_parameters;
         self.mark_stale();
         Ok(if outside { Status::Warning } else { Status::Ok })
+    }
+
+    /// The first pass of every get: each reference of type `ty`, its class computed if out
+    /// of date.
+    #[inline]
+    fn readable(&mut self, function: &str, ty: Type, vrs: &[ValueReference]) -> Result<(), Status> {
+        let required = Access::readable(ty);
+        for &vr in vrs {
+            let a = self.access_of(vr);
+            if !a.meets(required) {
+                return Err(self.wrong_reference(function, vr, ty));
+            }
+            if a.overlaps(self.stale) {
+                self.refresh_for(a);
+            }
+        }
+        Ok(())
+    }
+
+    /// `readable`, and the model keeps the byte values it declares.
+    fn readable_bytes(&mut self, function: &str, ty: Type, vrs: &[ValueReference]) -> Result<(), Status> {
+        self.readable(function, ty, vrs)?;
+        if vrs.iter().any(|&vr| self.model.bytes().get(vr as usize).is_none()) {
+            return Err(self.no_bytes(function));
+        }
+        Ok(())
+    }
+
+    #[cold]
+    fn no_bytes(&self, function: &str) -> Status {
+        self.fail(function, Status::Error, &format!("{} declares String or Binary variables but keeps no byte values (Model::bytes)", M::INFO.model_identifier))
+    }
+
+    /// fmi3GetBinary: the bytes of each reference, which stay valid until the values change.
+    pub fn get_binary(&mut self, function: &str, vrs: &[ValueReference], sizes: &mut [usize], out: &mut [*const u8]) -> Outcome {
+        self.readable_bytes(function, Type::Binary, vrs)?;
+        let bytes = self.model.bytes();
+        for ((&vr, size), o) in vrs.iter().zip(sizes).zip(out) {
+            let b = &bytes[vr as usize];
+            *size = b.len();
+            *o = b.as_ptr();
+        }
+        Ok(Status::Ok)
+    }
+
+    /// fmi2GetString, fmi3GetString: NUL-terminated copies, valid until the next such call.
+    pub fn get_string(&mut self, function: &str, vrs: &[ValueReference], out: &mut [*const c_char]) -> Outcome {
+        self.readable_bytes(function, Type::String, vrs)?;
+        let mut strings = std::mem::take(&mut self.strings);
+        strings.clear();
+        for &vr in vrs {
+            match CString::new(self.model.bytes()[vr as usize].as_slice()) {
+                Ok(s) => strings.push(s),
+                Err(_) => {
+                    let name = M::INFO.variable(vr).map_or("?", |v| v.name);
+                    return Err(self.fail(function, Status::Error, &format!("{name} holds a NUL byte, which a C string cannot")));
+                }
+            }
+        }
+        for (s, o) in strings.iter().zip(out) {
+            *o = s.as_ptr();
+        }
+        self.strings = strings;
+        Ok(Status::Ok)
+    }
+
+    /// fmi2SetString, fmi3SetString, fmi3SetBinary: `values[i]` becomes the bytes of `vrs[i]`.
+    /// A String must be UTF-8 (FMI 3.0 §2.2.6.1: "The encoding of a string is UTF-8"). Every
+    /// value is checked before any is written.
+    pub fn set_bytes(&mut self, function: &str, ty: Type, vrs: &[ValueReference], values: &[&[u8]]) -> Outcome {
+        let required = Access::writable(ty, self.set_phase());
+        let mut touches_parameters = false;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let a = self.access_of(vr);
+            if !a.meets(required) {
+                return Err(self.refuse_set(function, vr, ty, 0.0));
+            }
+            if ty == Type::String && std::str::from_utf8(value).is_err() {
+                let name = M::INFO.variable(vr).map_or("?", |v| v.name);
+                return Err(self.fail(function, Status::Error, &format!("the value of {name} is not UTF-8")));
+            }
+            if self.model.bytes().get(vr as usize).is_none() {
+                return Err(self.no_bytes(function));
+            }
+            touches_parameters |= a.parameter();
+        }
+        let store = self.model.bytes_mut();
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let slot = &mut store[vr as usize];
+            slot.clear();
+            slot.extend_from_slice(value);
+        }
+        self.parameters_dirty |= touches_parameters;
+        self.mark_stale();
+        Ok(Status::Ok)
     }
 
     /// A value outside the declared range: refused for a parameter or a state (fmiDiscard,
@@ -648,6 +777,8 @@ impl<M: Model> Instance<M> {
         snap.values.extend_from_slice(self.model.values());
         snap.hidden.clear();
         self.model.save_hidden(&mut snap.hidden);
+        snap.bytes.clear();
+        snap.bytes.extend(self.model.bytes().iter().cloned());
         Ok(fresh)
     }
 
@@ -656,6 +787,9 @@ impl<M: Model> Instance<M> {
     pub fn restore_state(&mut self, function: &str, snap: &Snapshot) -> Outcome {
         self.check_state(function, snap)?;
         self.model.values_mut().copy_from_slice(&snap.values);
+        for (slot, saved) in self.model.bytes_mut().iter_mut().zip(&snap.bytes) {
+            slot.clone_from(saved);
+        }
         self.model.restore_hidden(&snap.hidden);
         self.state = snap.state;
         self.time = snap.time;
@@ -691,25 +825,22 @@ impl<M: Model> Instance<M> {
         if snap.values.len() != self.model.values().len() {
             return Err(self.fail(function, Status::Error, "the FMU state has the wrong number of values"));
         }
+        if snap.bytes.len() != self.model.bytes().len() {
+            return Err(self.fail(function, Status::Error, "the FMU state has the wrong number of String and Binary values"));
+        }
+        if let Some(v) = M::INFO.variables.iter().find(|v| v.ty == Type::String && std::str::from_utf8(&snap.bytes[v.vr as usize]).is_err()) {
+            return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {} is not UTF-8", v.name)));
+        }
         if let Err(msg) = self.model.check_hidden(&snap.hidden) {
             return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {msg}")));
         }
         for v in M::INFO.variables {
             let x = snap.values[v.vr as usize];
-            if let Some(problem) = Self::not_of_type(v.ty, x) {
+            if let Some(problem) = v.ty.refuses(x) {
                 return Err(self.fail(function, Status::Error, &format!("invalid FMU state: {} = {x} is not {problem}", v.name)));
             }
         }
         Ok(())
-    }
-
-    /// What a value of type `ty` must be that `x` is not, if it is not one.
-    fn not_of_type(ty: Type, x: f64) -> Option<&'static str> {
-        match ty {
-            Type::Boolean if x != 0.0 && x != 1.0 => Some("a Boolean"),
-            Type::Int32 if !(x == x.trunc() && (i32::MIN as f64..=i32::MAX as f64).contains(&x)) => Some("an Int32"),
-            _ => None,
-        }
     }
 
     pub fn guid(&self) -> &'static str {

@@ -18,19 +18,30 @@
 // Comparisons are written `!(a >= b)` on purpose where a NaN must fail the check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod cosimulation;
-mod export;
-pub mod fmi2;
-pub mod fmi3;
-pub mod fmu_state;
-pub mod handle;
-pub mod instance;
-pub mod logger;
+#![deny(missing_docs)]
+
+// The modules a model and a packager use.
 pub mod model;
 pub mod model_description;
-#[doc(hidden)]
-pub mod skin;
 pub mod solver;
 pub mod status;
 pub mod token;
 pub mod variables;
+pub mod fmi2;
+pub mod fmi3;
+
+// What the code `export_fmus!` expands in the user's crate calls: public for that, and for
+// tests that drive an instance directly, but not an interface of their own.
+#[doc(hidden)]
+pub mod cosimulation;
+mod export;
+#[doc(hidden)]
+pub mod fmu_state;
+#[doc(hidden)]
+pub mod handle;
+#[doc(hidden)]
+pub mod instance;
+#[doc(hidden)]
+pub mod logger;
+#[doc(hidden)]
+pub mod skin;

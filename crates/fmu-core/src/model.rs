@@ -11,14 +11,20 @@ pub struct StepFailure(pub String);
 /// Static facts about a model: its identity and its variable table.
 #[derive(Clone, Copy)]
 pub struct ModelInfo {
+    /// The `modelIdentifier` (and `modelName`): the name of the binary in the FMU and of the
+    /// FMU itself, a C identifier.
     pub model_identifier: &'static str,
+    /// The description attribute of the model.
     pub description: &'static str,
+    /// The variable table, ordered by value reference.
     pub variables: &'static [Variable],
     /// Documentation of the choices made where the paper is ambiguous (HTML fragments).
     pub documentation: &'static str,
     /// Continuous states (Model Exchange), and their derivatives in the same order.
     pub states: &'static [ValueReference],
+    /// The state derivatives, in the order of `states`.
     pub derivatives: &'static [ValueReference],
+    /// The number of event indicators `Model::event_indicators` computes.
     pub event_indicators: usize,
     /// The model implements `Model::partial` (fmi2GetDirectionalDerivative).
     pub directional_derivatives: bool,
@@ -72,7 +78,9 @@ impl ModelInfo {
 /// Which interfaces a model is exported for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Interfaces {
+    /// Model Exchange.
     pub model_exchange: bool,
+    /// Co-Simulation.
     pub co_simulation: bool,
 }
 
@@ -85,14 +93,20 @@ pub enum CoSimulation {
     /// in steps of at most `step`, stopping at time events (`EventUpdate::next_event_time`)
     /// and at the sign changes of the event indicators, located by bisection, each followed by
     /// `Model::event_update`. The step is also FMI 3.0's `fixedInternalStepSize`.
-    FromModelExchange { step: f64 },
+    FromModelExchange {
+        /// The largest internal step \[s\].
+        step: f64,
+    },
 }
 
 /// The experiment an importer runs by default.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DefaultExperiment {
+    /// `startTime` \[s\].
     pub start_time: f64,
+    /// `stopTime` \[s\].
     pub stop_time: f64,
+    /// `stepSize` \[s\], the communication step an importer uses by default.
     pub step_size: f64,
 }
 
@@ -102,10 +116,13 @@ pub struct DefaultExperiment {
 /// variable table: a clock has no value in the value array.
 #[derive(Clone, Copy)]
 pub struct SampleClock {
+    /// The clock's value reference (FMI 3.0).
     pub vr: ValueReference,
+    /// Its name.
     pub name: &'static str,
+    /// Its description.
     pub description: &'static str,
-    /// The parameter that holds the interval [s]; a sampled model samples only while it is > 0.
+    /// The parameter that holds the interval \[s\]; a sampled model samples only while it is > 0.
     pub period: ValueReference,
     /// The discrete variables that change only at its ticks.
     pub clocked: &'static [ValueReference],
@@ -116,8 +133,11 @@ pub struct SampleClock {
 /// them), or Model Exchange.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Drive {
+    /// Co-Simulation without Event Mode: every communication point samples.
     CoSimulation,
+    /// FMI 3.0 Co-Simulation with Event Mode: samples at the clock's ticks.
     EventCoSimulation,
+    /// Model Exchange.
     ModelExchange,
 }
 
@@ -126,6 +146,7 @@ pub enum Drive {
 pub struct EventUpdate {
     /// Continuous states were changed by the event (the importer must re-read them).
     pub states_changed: bool,
+    /// The time of the next time event, if there is one.
     pub next_event_time: Option<f64>,
     /// The model asks the importer to end the simulation (terminateSimulation).
     pub terminate: bool,
@@ -141,7 +162,33 @@ impl ModelInfo {
 
     /// The length of the value array: one slot per value reference up to the last variable's.
     pub fn slots(&self) -> usize {
-        self.variables.last().map_or(0, |v| v.vr as usize + 1)
+        self.variables.last().map_or(0, |v| v.vr as usize + v.elements())
+    }
+
+    /// Does any variable have dimensions?
+    pub const fn has_arrays(&self) -> bool {
+        let mut i = 0;
+        while i < self.variables.len() {
+            if !self.variables[i].dimensions.is_empty() {
+                return true;
+            }
+            i += 1;
+        }
+        false
+    }
+
+    /// Why the table cannot be a model's, if it cannot: value references not increasing, or
+    /// an array's elements overlapping the next variable, or an array of bytes.
+    pub fn check_layout(&self) -> Result<(), String> {
+        for w in self.variables.windows(2) {
+            if w[1].vr < w[0].vr + w[0].elements() as ValueReference {
+                return Err(format!("{} (value reference {}) overlaps {}, which holds {} slots from value reference {}", w[1].name, w[1].vr, w[0].name, w[0].elements(), w[0].vr));
+            }
+        }
+        match self.variables.iter().find(|v| v.ty.is_bytes() && !v.dimensions.is_empty()) {
+            Some(v) => Err(format!("{} is an array of {:?}: arrays hold numbers and Booleans only", v.name, v.ty)),
+            None => Ok(()),
+        }
     }
 
     /// A fresh value array, indexed by value reference, holding every start value (0 where
@@ -149,9 +196,37 @@ impl ModelInfo {
     pub fn start_values(&self) -> Vec<f64> {
         let mut values = vec![0.0; self.slots()];
         for v in self.variables {
-            values[v.vr as usize] = v.start.unwrap_or(0.0);
+            values[v.vr as usize..][..v.elements()].fill(v.start.unwrap_or(0.0));
         }
         values
+    }
+
+    /// Does any variable hold bytes (String, Binary)?
+    pub const fn has_bytes(&self) -> bool {
+        let mut i = 0;
+        while i < self.variables.len() {
+            if self.variables[i].ty.is_bytes() {
+                return true;
+            }
+            i += 1;
+        }
+        false
+    }
+
+    /// Fresh byte values, indexed by value reference like the value array, holding the start
+    /// values of the String and Binary variables (empty elsewhere); no slots at all for a model
+    /// without such variables.
+    pub fn start_bytes(&self) -> Vec<Vec<u8>> {
+        if !self.has_bytes() {
+            return Vec::new();
+        }
+        let mut bytes = vec![Vec::new(); self.slots()];
+        for v in self.variables {
+            if let Some(start) = v.start_bytes {
+                bytes[v.vr as usize] = start.to_vec();
+            }
+        }
+        bytes
     }
 }
 
@@ -177,8 +252,20 @@ pub trait Model: Sized + Send + 'static {
         None
     }
 
+    /// The value array: one slot per value reference (`ModelInfo::start_values`).
     fn values(&self) -> &[f64];
+    /// The value array, for the instance to write.
     fn values_mut(&mut self) -> &mut [f64];
+
+    /// The String and Binary values (`ModelInfo::start_bytes`), for a model that has such
+    /// variables.
+    fn bytes(&self) -> &[Vec<u8>] {
+        &[]
+    }
+    /// The byte values, for the instance to write.
+    fn bytes_mut(&mut self) -> &mut [Vec<u8>] {
+        &mut []
+    }
 
     /// Check the parameters; the message names the offending one. Called when leaving
     /// initialization mode.
@@ -250,7 +337,9 @@ pub trait Model: Sized + Send + 'static {
 /// Mode), so an importer that knows nothing of clocks still samples at every tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SampleSchedule {
+    /// The time of sample 0 \[s\].
     pub t0: f64,
+    /// The index of the last sample taken (a whole number).
     pub index: f64,
 }
 
@@ -298,5 +387,32 @@ impl SampleSchedule {
                 "sample_period = {period} is below the resolution of time at t = {t}: the next sample time would not advance")));
         }
         Ok(EventUpdate { states_changed: false, next_event_time: Some(following), terminate: false })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_array_holds_its_slots_and_the_layout_is_checked() {
+        static GOOD: [Variable; 2] = [Variable::input(1, "u", 2.0, "").array(&[3]), Variable::output(4, "y", "")];
+        let info = ModelInfo { variables: &GOOD, ..ModelInfo::DEFAULT };
+        assert!(info.check_layout().is_ok());
+        assert_eq!(info.slots(), 5);
+        assert_eq!(info.start_values(), [0.0, 2.0, 2.0, 2.0, 0.0]);
+        static OVERLAP: [Variable; 2] = [Variable::input(1, "u", 2.0, "").array(&[3]), Variable::output(3, "y", "")];
+        let err = ModelInfo { variables: &OVERLAP, ..ModelInfo::DEFAULT }.check_layout().unwrap_err();
+        assert!(err.contains("y (value reference 3) overlaps u"), "{err}");
+        static TEXTS: [Variable; 1] = [Variable::input(1, "s", 0.0, "").string("a").array(&[2])];
+        assert!(ModelInfo { variables: &TEXTS, ..ModelInfo::DEFAULT }.check_layout().is_err());
+    }
+
+    #[test]
+    fn byte_values_start_at_their_start() {
+        static TABLE: [Variable; 2] = [Variable::input(2, "s", 0.0, "").string("Set me!"), Variable::output(3, "b", "").binary(b"")];
+        let info = ModelInfo { variables: &TABLE, ..ModelInfo::DEFAULT };
+        assert_eq!(info.start_bytes(), [vec![], vec![], b"Set me!".to_vec(), vec![]]);
+        assert!(ModelInfo::DEFAULT.start_bytes().is_empty());
     }
 }

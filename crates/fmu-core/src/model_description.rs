@@ -12,6 +12,7 @@ use crate::variables::{self, Causality, Dependencies, Initial, Type, ValueRefere
 use serde::Serialize;
 use crate::token::Token;
 
+/// The `generationTool` attribute of every description.
 pub const GENERATION_TOOL: &str = concat!("fmu-core ", env!("CARGO_PKG_VERSION"));
 
 /// The root element of either FMI version: the attributes (`header`), the version's own two
@@ -251,7 +252,7 @@ pub(crate) struct VariableAttributes<'a> {
     pub name: &'a str,
     #[serde(rename = "@valueReference")]
     pub vr: u32,
-    #[serde(rename = "@description")]
+    #[serde(rename = "@description", skip_serializing_if = "str::is_empty")]
     pub description: &'a str,
     #[serde(rename = "@causality")]
     pub causality: &'static str,
@@ -280,6 +281,13 @@ enum TypeElem {
     Real(RealElem),
     Integer(IntegerElem),
     Boolean(BooleanElem),
+    String(StringElem),
+}
+
+#[derive(Serialize)]
+struct StringElem {
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -310,16 +318,23 @@ pub(crate) struct Range {
 impl Range {
     pub(crate) const NONE: Range = Range { min: None, max: None, nominal: None };
 
-    /// The range of `v` in the text of its type: Float64 as `real_text`, Int32 as an integer.
+    /// The range of `v` in the text of its type (the bounds are numbers, not slots).
     pub(crate) fn of(v: &Variable) -> Range {
-        let text = |x: f64| if v.ty == Type::Float64 { real_text(x) } else { format!("{}", x as i64) };
-        Range { min: v.min.map(text), max: v.max.map(text), nominal: v.nominal.filter(|_| v.ty == Type::Float64).map(real_text) }
+        let text = |x: f64| if v.ty.is_float() { real_text(x) } else { format!("{}", x as i64) };
+        Range { min: v.min.map(text), max: v.max.map(text), nominal: v.nominal.filter(|_| v.ty.is_float()).map(real_text) }
     }
 }
 
-/// An Int32's start value as the integer it is.
-pub(crate) fn integer_text(x: f64) -> String {
-    format!("{}", x as i64)
+/// The value a slot of type `ty` holds, as the text of its type: floats as the shortest text
+/// that reads back to the same value (of a Float32, as a Float32), integers as integers.
+pub fn number_text(ty: Type, slot: f64) -> String {
+    match ty {
+        Type::Float64 => real_text(slot),
+        Type::Float32 => format!("{:?}", slot as f32),
+        Type::Int64 => variables::slot::int64(slot).to_string(),
+        Type::UInt64 => variables::slot::uint64(slot).to_string(),
+        _ => format!("{}", slot as i64),
+    }
 }
 
 #[derive(Serialize)]
@@ -358,6 +373,22 @@ struct Unknown {
     index: usize,
     #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
     dependencies: Option<String>,
+}
+
+/// The start value of `v` as the descriptions write it: numbers by `number_text`, Booleans
+/// as `true` / `false`, Strings as their text, Binaries in hexadecimal.
+pub fn start_text(v: &Variable) -> Option<String> {
+    match v.ty {
+        Type::String => v.start_bytes.map(|b| String::from_utf8_lossy(b).into_owned()),
+        Type::Binary => v.start_bytes.map(hex_text),
+        Type::Boolean => v.start.map(|s| (s != 0.0).to_string()),
+        ty => v.start.map(|s| number_text(ty, s)),
+    }
+}
+
+/// xs:hexBinary, as FMI 3.0 writes a Binary's start value.
+pub fn hex_text(bytes: &[u8]) -> String {
+    bytes.iter().map(|x| format!("{x:02x}")).collect()
 }
 
 /// Reals as the shortest text that reads back to the same double (1e-7, not 0.0000001).
@@ -402,8 +433,10 @@ fn scalar<'a>(info: &ModelInfo, v: &'a Variable) -> ScalarVariable<'a> {
             range: Range::of(v),
             start: v.start.map(real_text),
         }),
-        Type::Int32 => TypeElem::Integer(IntegerElem { range: Range::of(v), start: v.start.map(integer_text) }),
+        Type::Int32 => TypeElem::Integer(IntegerElem { range: Range::of(v), start: v.start.map(|x| number_text(v.ty, x)) }),
         Type::Boolean => TypeElem::Boolean(BooleanElem { start: v.start.map(|s| s != 0.0) }),
+        Type::String => TypeElem::String(StringElem { start: start_text(v) }),
+        _ => unreachable!("FMI 2.0 lists the variables of its types only"),
     };
     ScalarVariable { attributes: VariableAttributes::of(v), ty }
 }
@@ -445,9 +478,15 @@ fn default_experiment(info: &ModelInfo) -> DefaultExperiment {
     DefaultExperiment { start: real_text(e.start_time), stop: real_text(e.stop_time), step: real_text(e.step_size) }
 }
 
+/// The variables of the FMI 2.0 description: those of its types.
+fn fmi2_variables(info: &ModelInfo) -> impl Iterator<Item = &'static Variable> + Clone {
+    let variables: &'static [Variable] = info.variables;
+    variables.iter().filter(|v| v.in_fmi2())
+}
+
 /// ModelStructure indices are 1-based positions in ModelVariables, which is in vr order.
 fn index_of(info: &ModelInfo, vr: u32) -> usize {
-    info.variables.iter().position(|v| v.vr == vr).expect("dependency on an unknown value reference") + 1
+    fmi2_variables(info).position(|v| v.vr == vr).expect("dependency on a variable of the FMI 2.0 description") + 1
 }
 
 /// What ModelStructure lists in both versions, as variables of the table.
@@ -480,12 +519,13 @@ pub(crate) fn listed(info: &ModelInfo) -> Listed {
 }
 
 /// The `dependencies` attribute of `v`: its knowns under `key` (FMI 2.0 indices, FMI 3.0 value
-/// references), in increasing order; `None` (left out) for "all knowns".
-pub(crate) fn dependency_list(v: &Variable, key: impl Fn(ValueReference) -> usize) -> Option<String> {
+/// references), in increasing order, leaving out the knowns `key` does not name (FMI 2.0 has
+/// no variables of FMI 3.0's other types); `None` (left out) for "all knowns".
+pub(crate) fn dependency_list(v: &Variable, key: impl Fn(ValueReference) -> Option<usize>) -> Option<String> {
     match v.dependencies {
         Dependencies::All => None,
         Dependencies::On(vrs) => {
-            let mut keys: Vec<usize> = vrs.iter().map(|&vr| key(vr)).collect();
+            let mut keys: Vec<usize> = vrs.iter().filter_map(|&vr| key(vr)).collect();
             keys.sort_unstable();
             Some(keys.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(" "))
         }
@@ -493,10 +533,12 @@ pub(crate) fn dependency_list(v: &Variable, key: impl Fn(ValueReference) -> usiz
 }
 
 fn unknowns(info: &ModelInfo, list: &[&Variable], with_dependencies: bool) -> Option<Unknowns> {
-    let unknown = |v: &&Variable| Unknown {
+    let in_fmi2 = |vr| info.variable(vr).is_some_and(|v| v.in_fmi2()).then(|| index_of(info, vr));
+    let unknown = |v: &&&Variable| Unknown {
         index: index_of(info, v.vr),
-        dependencies: if with_dependencies { dependency_list(v, |vr| index_of(info, vr)) } else { None },
+        dependencies: if with_dependencies { dependency_list(v, in_fmi2) } else { None },
     };
+    let list: Vec<_> = list.iter().filter(|v| v.in_fmi2()).collect();
     (!list.is_empty()).then(|| Unknowns { unknowns: list.iter().map(unknown).collect() })
 }
 
@@ -528,7 +570,7 @@ fn render(info: &ModelInfo, guid: &str) -> String {
             asynchronous: false,
         }),
         shared: Shared::new(info, &[], "fmi2"),
-        variables: ModelVariables { variables: info.variables.iter().map(|v| scalar(info, v)).collect() },
+        variables: ModelVariables { variables: fmi2_variables(info).map(|v| scalar(info, v)).collect() },
         structure: structure(info),
     };
     xml_document(&md)

@@ -137,18 +137,15 @@ pub unsafe fn arrays<'a, T, M: Model>(inst: &Instance<M>, function: &str, vr: *c
     Ok((vrs, values))
 }
 
-/// The get and set functions of a type the models have no variables of: any value reference
-/// is unknown, once the state allows the call (`check`).
-pub unsafe fn no_variables_of_type<M: Model>(inst: &Instance<M>, function: &str, vr: *const ValueReference, n: usize, check: Result<(), Status>) -> c_int {
-    if let Err(s) = check {
-        return code(s);
-    }
-    match unsafe { slice(vr, n) } {
-        None => null_argument(inst, function, "valueReferences"),
-        Some([]) => code(Status::Ok),
-        Some([first, ..]) => code(inst.fail(function, Status::Error, &format!("unknown value reference {first}: this model has no variables of this type"))),
-    }
+/// The bytes of each C string of `strings` (fmi2SetString, fmi3SetString); a NULL one is
+/// refused.
+pub unsafe fn c_strings<'a, M: Model>(inst: &Instance<M>, function: &str, strings: &[*const c_char]) -> Result<Vec<&'a [u8]>, c_int> {
+    strings
+        .iter()
+        .map(|&p| if p.is_null() { Err(null_argument(inst, function, "values[i]")) } else { Ok(unsafe { CStr::from_ptr(p) }.to_bytes()) })
+        .collect()
 }
+
 
 /// The Model Exchange functions that fill an array of the instance's size.
 pub unsafe fn fill<M: Model>(inst: &mut Instance<M>, function: &str, p: *mut f64, n: usize, f: fn(&mut Instance<M>, &mut [f64]) -> Outcome) -> c_int {
@@ -424,6 +421,9 @@ pub unsafe fn instantiate(how: Creation, models: &[Entry], name: *const c_char, 
         };
         if !declared {
             return refuse(&format!("{} is not exported for {interface:?}", entry.info.model_identifier));
+        }
+        if let Err(msg) = entry.info.check_layout() {
+            return refuse(&format!("the variable table of {} is wrong: {msg}", entry.info.model_identifier));
         }
         (entry.create)(&how, interface, logger, logging_on)
     }));

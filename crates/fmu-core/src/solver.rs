@@ -20,10 +20,21 @@ pub struct Tolerance {
     pub max_substeps: u32,
 }
 
+/// Why an integration failed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SolverError {
-    NonFinite { t: f64 },
-    TooManySteps { needed: f64, max: u32 },
+    /// The state became NaN or infinite `t` seconds into the step.
+    NonFinite {
+        /// Time since the start of the step \[s\].
+        t: f64,
+    },
+    /// The tolerance would need more substeps than allowed.
+    TooManySteps {
+        /// The substeps the error estimate asks for.
+        needed: f64,
+        /// `Tolerance::max_substeps`.
+        max: u32,
+    },
 }
 
 impl core::fmt::Display for SolverError {
@@ -53,7 +64,9 @@ fn norm<const N: usize>(x: &[f64; N]) -> f64 {
 /// rather than closures: its methods inline into a kernel compiled for more than the baseline
 /// (`cpu`), where LLVM left a closure as a call compiled for the baseline.
 pub trait Field<const N: usize> {
+    /// dx/dt at x.
     fn f(&self, x: &[f64; N]) -> [f64; N];
+    /// A bound of ‖∂f/∂x‖∞ near x, which sets the substep.
     fn lipschitz(&self, x: &[f64; N]) -> f64;
 }
 

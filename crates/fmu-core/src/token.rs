@@ -64,6 +64,7 @@ impl Token {
         Token(out)
     }
 
+    /// The token's text, `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`.
     pub const fn as_str(&self) -> &str {
         match core::str::from_utf8(&self.0) {
             Ok(s) => s,
@@ -169,6 +170,10 @@ impl Hasher {
             None => h.byte(0),
         };
         h = h.opt_f64(v.start);
+        // Only where there is one, so that the tokens of models without bytes stay as they were.
+        if let Some(b) = v.start_bytes {
+            h = h.byte(0xb).bytes(b);
+        }
         h = h.opt_str(v.unit).opt_str(v.display_unit).opt_f64(v.min).opt_f64(v.max).opt_f64(v.nominal);
         h = match v.dependencies {
             Dependencies::All => h.byte(0),

@@ -17,6 +17,14 @@ pub const PLATFORM: (&str, &str) = ("win64", ".dll");
 #[cfg(all(target_os = "macos", target_arch = "x86_64"))]
 pub const PLATFORM: (&str, &str) = ("darwin64", ".dylib");
 
+/// The FMI 3.0 platform tuple of this platform (`binaries/<tuple>/`).
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+pub const PLATFORM_TUPLE: &str = "x86_64-linux";
+#[cfg(all(windows, target_arch = "x86_64"))]
+pub const PLATFORM_TUPLE: &str = "x86_64-windows";
+#[cfg(all(target_os = "macos", target_arch = "x86_64"))]
+pub const PLATFORM_TUPLE: &str = "x86_64-darwin";
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Type {
     Real,
@@ -177,12 +185,7 @@ impl Unpacked {
     /// names the directory (`<tmp>/<tag>-<stem>-<pid>-<n>`).
     pub fn open(path: &Path, tag: &str) -> Result<Unpacked, Error> {
         let ctx = |e: &dyn Display| Error::new(format!("{}: {e}", path.display()));
-        let file = std::fs::File::open(path).map_err(|e| ctx(&e))?;
-        let mut archive = zip::ZipArchive::new(file).map_err(|e| ctx(&e))?;
-        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let directory = create_private_dir(&format!("{tag}-{stem}"))?;
-        extract_for_this_platform(&mut archive, &directory.0).map_err(|e| ctx(&e))?;
-        let xml = std::fs::read_to_string(directory.0.join("modelDescription.xml")).map_err(|e| ctx(&e))?;
+        let (directory, xml) = unpack(path, tag)?;
         let unpacked = Unpacked { description: ModelDescription::parse(&xml).map_err(|e| ctx(&e))?, directory };
         let (platform, suffix) = PLATFORM;
         if !unpacked.binary().is_file() {
@@ -205,6 +208,52 @@ impl Unpacked {
     pub fn resource_location(&self) -> String {
         file_uri(&self.directory.0.join("resources"))
     }
+}
+
+/// An .fmu of either version unpacked for this platform, with its description summarised
+/// (`crate::summary`), for tests that take any FMU.
+pub struct AnyFmu {
+    pub summary: crate::summary::Summary,
+    directory: PrivateDir,
+}
+
+impl AnyFmu {
+    /// Unzip `path` and summarise its model description; errors name the archive.
+    pub fn open(path: &Path, tag: &str) -> Result<AnyFmu, Error> {
+        let ctx = |e: &dyn Display| Error::new(format!("{}: {e}", path.display()));
+        let (directory, xml) = unpack(path, tag)?;
+        let fmu = AnyFmu { summary: crate::summary::Summary::parse(&xml).map_err(|e| ctx(&e))?, directory };
+        if !fmu.binary().is_file() {
+            return Err(ctx(&format!("no binary {}", fmu.binary().display())));
+        }
+        Ok(fmu)
+    }
+
+    /// The binary of this platform: `binaries/linux64/` (2.0) or `binaries/x86_64-linux/`
+    /// (3.0), and so on.
+    pub fn binary(&self) -> PathBuf {
+        let (platform, suffix) = PLATFORM;
+        let folder = if self.summary.fmi_version == "2.0" { platform } else { PLATFORM_TUPLE };
+        self.directory.0.join("binaries").join(folder).join(format!("{}{suffix}", self.summary.model_identifier))
+    }
+
+    /// The unpacked FMU's root.
+    pub fn directory(&self) -> &Path {
+        &self.directory.0
+    }
+}
+
+/// Unzip `path` for this platform into a new private directory (`<tmp>/<tag>-<stem>-<pid>-<n>`)
+/// and read its modelDescription.xml; errors name the archive.
+fn unpack(path: &Path, tag: &str) -> Result<(PrivateDir, String), Error> {
+    let ctx = |e: &dyn Display| Error::new(format!("{}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(|e| ctx(&e))?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| ctx(&e))?;
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let directory = create_private_dir(&format!("{tag}-{stem}"))?;
+    extract_for_this_platform(&mut archive, &directory.0).map_err(|e| ctx(&e))?;
+    let xml = std::fs::read_to_string(directory.0.join("modelDescription.xml")).map_err(|e| ctx(&e))?;
+    Ok((directory, xml))
 }
 
 /// A directory of our own (mode 0700 on Unix, created, never reused) so nobody can swap the
@@ -237,7 +286,7 @@ fn extract_for_this_platform(archive: &mut zip::ZipArchive<std::fs::File>, dir: 
             return Err(format!("entry {:?} would be written outside the FMU's directory", entry.name()));
         };
         let mut parts = name.components();
-        if parts.next().is_some_and(|c| c.as_os_str() == "binaries") && parts.next().is_some_and(|c| c.as_os_str() != PLATFORM.0) {
+        if parts.next().is_some_and(|c| c.as_os_str() == "binaries") && parts.next().is_some_and(|c| c.as_os_str() != PLATFORM.0 && c.as_os_str() != PLATFORM_TUPLE) {
             continue;
         }
         let target = dir.join(&name);

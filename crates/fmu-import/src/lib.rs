@@ -32,6 +32,8 @@ mod library;
 
 #[cfg(feature = "archive")]
 pub mod archive;
+#[cfg(feature = "archive")]
+pub mod summary;
 
 pub use library::{Error, Library};
 

@@ -3,8 +3,7 @@
 
 use fmu_core::fmi3::description as fmi3;
 use fmu_core::model::ModelInfo;
-use fmu_core::model_description::{guid, real_text};
-use fmu_core::variables::Type;
+use fmu_core::model_description::{guid, start_text};
 use crate::Fmi;
 
 /// The paragraph on the FMU's standard: version, interfaces, identity, and for FMI 3.0 the
@@ -55,12 +54,7 @@ fn escape(s: &str) -> String {
 pub fn index_html(info: &ModelInfo, fmi: Fmi) -> String {
     let mut rows = String::new();
     for v in info.variables {
-        let start = match (v.ty, v.start) {
-            (_, None) => String::new(),
-            (Type::Boolean, Some(s)) => (s != 0.0).to_string(),
-            (Type::Float64, Some(s)) => real_text(s),
-            (Type::Int32, Some(s)) => format!("{}", s as i64),
-        };
+        let start = escape(&start_text(v).unwrap_or_default());
         rows.push_str(&format!(
             "<tr><td>{}</td><td><code>{}</code></td><td>{:?}</td><td>{:?}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             v.vr, v.name, v.ty, v.causality, v.variability, start, v.unit.unwrap_or(""), escape(v.description)

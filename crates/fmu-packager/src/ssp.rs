@@ -117,9 +117,11 @@ fn kind(c: Causality) -> &'static str {
 
 fn type_element(t: Type) -> &'static str {
     match t {
-        Type::Float64 => "<ssc:Real/>",
-        Type::Int32 => "<ssc:Integer/>",
+        Type::Float64 | Type::Float32 => "<ssc:Real/>",
+        Type::Int8 | Type::UInt8 | Type::Int16 | Type::UInt16 | Type::Int32 | Type::UInt32 | Type::Int64 | Type::UInt64 => "<ssc:Integer/>",
         Type::Boolean => "<ssc:Boolean/>",
+        Type::String => "<ssc:String/>",
+        Type::Binary => "<ssc:Binary/>",
     }
 }
 

@@ -13,7 +13,7 @@
 // The functions have the standard's names; the export macro calls them with the model's type.
 #![allow(non_snake_case)]
 
-use super::machine::{self, allowed};
+use super::machine;
 use crate::instance::{Instance, Interface, Version};
 use crate::logger::{Callback, Logger, LoggerFn};
 use crate::model::Model;
@@ -152,25 +152,32 @@ pub unsafe fn fmi2SetBoolean<M: Model>(c: Component, vr: *const ValueReference, 
     unsafe { set_values::<M, _>(c, "fmi2SetBoolean", Type::Boolean, vr, n, value, |x| if x != 0 { 1.0 } else { 0.0 }) }
 }
 
-/// The models have no String variables: any value reference is unknown.
-unsafe fn no_variables_of_type<M: Model>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, mask: u32) -> c_int {
-    with(unsafe { instance::<M>(c, Version::Fmi2) }, function, |inst| unsafe { skin::no_variables_of_type(inst, function, vr, n, inst.check(function, mask)) })
-}
-
 pub unsafe fn fmi2GetInteger<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *mut Integer) -> c_int {
     unsafe { get_values::<M, _>(c, "fmi2GetInteger", Type::Int32, vr, n, value, |x| x as Integer) }
 }
 
-pub unsafe fn fmi2GetString<M: Model>(c: Component, vr: *const ValueReference, n: usize, _value: *mut *const c_char) -> c_int {
-    unsafe { no_variables_of_type::<M>(c, "fmi2GetString", vr, n, allowed::GET) }
+/// The pointers stay valid until the next fmi2GetString of this instance.
+pub unsafe fn fmi2GetString<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *mut *const c_char) -> c_int {
+    const F: &str = "fmi2GetString";
+    with(unsafe { instance::<M>(c, Version::Fmi2) }, F, |inst| match unsafe { arrays(inst, F, vr, n, value) } {
+        Ok((vrs, out)) => outcome(machine::get_string(inst, F, vrs, out)),
+        Err(s) => s,
+    })
 }
 
 pub unsafe fn fmi2SetInteger<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *const Integer) -> c_int {
     unsafe { set_values::<M, _>(c, "fmi2SetInteger", Type::Int32, vr, n, value, |x| x as f64) }
 }
 
-pub unsafe fn fmi2SetString<M: Model>(c: Component, vr: *const ValueReference, n: usize, _value: *const *const c_char) -> c_int {
-    unsafe { no_variables_of_type::<M>(c, "fmi2SetString", vr, n, allowed::SET) }
+pub unsafe fn fmi2SetString<M: Model>(c: Component, vr: *const ValueReference, n: usize, value: *const *const c_char) -> c_int {
+    const F: &str = "fmi2SetString";
+    with(unsafe { instance::<M>(c, Version::Fmi2) }, F, |inst| match unsafe { arrays(inst, F, vr, n, value as *mut *const c_char) } {
+        Ok((vrs, strings)) => match unsafe { skin::c_strings(inst, F, strings) } {
+            Ok(bytes) => outcome(machine::set_string(inst, F, vrs, &bytes)),
+            Err(s) => s,
+        },
+        Err(s) => s,
+    })
 }
 
 // ---------------------------------------------------------------------------------------------

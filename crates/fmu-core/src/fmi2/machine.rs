@@ -2,6 +2,7 @@
 //! function, the states it may be called in and the transition it makes, around the instance
 //! core's version-neutral work. `fmi2::ffi` converts the C arguments and calls these.
 
+use std::ffi::c_char;
 use crate::fmu_state::Snapshot;
 use crate::instance::{Instance, Interface, Outcome, State};
 use crate::model::{EventUpdate, Model};
@@ -67,12 +68,24 @@ crate::skin::checked_calls! {
 
 pub fn get<T, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T) -> Outcome {
     inst.check(function, allowed::GET)?;
+    inst.refuse_arrays(function, vrs)?;
     inst.get(function, ty, vrs, out, conv)
 }
 
 pub fn set<T: Copy, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
     inst.check(function, allowed::SET)?;
+    inst.refuse_arrays(function, vrs)?;
     inst.set(function, ty, vrs, values, conv)
+}
+
+pub fn get_string<M: Model>(inst: &mut Instance<M>, function: &str, vrs: &[ValueReference], out: &mut [*const c_char]) -> Outcome {
+    inst.check(function, allowed::GET)?;
+    inst.get_string(function, vrs, out)
+}
+
+pub fn set_string<M: Model>(inst: &mut Instance<M>, function: &str, vrs: &[ValueReference], values: &[&[u8]]) -> Outcome {
+    inst.check(function, allowed::SET)?;
+    inst.set_bytes(function, Type::String, vrs, values)
 }
 
 pub fn save_state<M: Model>(inst: &mut Instance<M>, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {

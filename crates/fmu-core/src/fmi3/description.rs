@@ -1,7 +1,7 @@
 //! The FMI 3.0 modelDescription.xml, generated from the same variable tables as the FMI 2.0 one
 //! (`crate::model_description`), with serde + quick-xml. What the two versions write alike
 //! (units, log categories, the default experiment, number text, the content hash) comes from
-//! there; what differs is here: typed variable elements (`Float64`, `Boolean`, `Clock`), the
+//! there; what differs is here: typed variable elements (`Float64`, `UInt8`, `String`, `Clock`, ...), the
 //! independent variable `time`, a ModelStructure by value reference, and the FMI 3.0
 //! capability flags.
 
@@ -87,10 +87,35 @@ struct ModelVariables<'a> {
 
 #[derive(Serialize)]
 enum VariableElem<'a> {
+    Float32(Float64Elem<'a>),
     Float64(Float64Elem<'a>),
+    Int8(Int32Elem<'a>),
+    UInt8(Int32Elem<'a>),
+    Int16(Int32Elem<'a>),
+    UInt16(Int32Elem<'a>),
     Int32(Int32Elem<'a>),
+    UInt32(Int32Elem<'a>),
+    Int64(Int32Elem<'a>),
+    UInt64(Int32Elem<'a>),
     Boolean(BooleanElem<'a>),
+    String(BytesElem<'a>),
+    Binary(BytesElem<'a>),
     Clock(ClockElem<'a>),
+}
+
+/// String and Binary: the start value is a child element (FMI 3.0 §2.4.7.6).
+#[derive(Serialize)]
+struct BytesElem<'a> {
+    #[serde(flatten)]
+    attributes: VariableAttributes<'a>,
+    #[serde(rename = "Start", skip_serializing_if = "Option::is_none")]
+    start: Option<StartElem>,
+}
+
+#[derive(Serialize)]
+struct StartElem {
+    #[serde(rename = "@value")]
+    value: String,
 }
 
 #[derive(Serialize)]
@@ -108,6 +133,24 @@ struct Float64Elem<'a> {
     /// The value reference of the state this is the derivative of.
     #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
     derivative: Option<ValueReference>,
+    #[serde(rename = "Dimension", skip_serializing_if = "Vec::is_empty")]
+    dimensions: Vec<Dimension>,
+}
+
+/// A fixed dimension of an array (FMI 3.0 §2.4.7.3: `start`, its number of elements).
+#[derive(Serialize)]
+struct Dimension {
+    #[serde(rename = "@start")]
+    start: usize,
+}
+
+fn dimensions(v: &Variable) -> Vec<Dimension> {
+    v.dimensions.iter().map(|&start| Dimension { start }).collect()
+}
+
+/// The start attribute: an array lists every element (all the same start value).
+fn start(v: &Variable, text: impl Fn(f64) -> String) -> Option<String> {
+    v.start.map(|x| vec![text(x); v.elements()].join(" "))
 }
 
 #[derive(Serialize)]
@@ -118,6 +161,8 @@ struct Int32Elem<'a> {
     range: Range,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
     start: Option<String>,
+    #[serde(rename = "Dimension", skip_serializing_if = "Vec::is_empty")]
+    dimensions: Vec<Dimension>,
 }
 
 #[derive(Serialize)]
@@ -125,7 +170,9 @@ struct BooleanElem<'a> {
     #[serde(flatten)]
     attributes: VariableAttributes<'a>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
-    start: Option<bool>,
+    start: Option<String>,
+    #[serde(rename = "Dimension", skip_serializing_if = "Vec::is_empty")]
+    dimensions: Vec<Dimension>,
 }
 
 #[derive(Serialize)]
@@ -157,17 +204,31 @@ struct Unknown {
 }
 
 fn variable(v: &Variable) -> VariableElem<'_> {
+    let float = || Float64Elem {
+        attributes: VariableAttributes::of(v),
+        unit: v.unit,
+        display_unit: v.display_unit,
+        range: Range::of(v),
+        start: start(v, |x| md::number_text(v.ty, x)),
+        derivative: v.derivative_of,
+        dimensions: dimensions(v),
+    };
+    let integer = || Int32Elem { attributes: VariableAttributes::of(v), range: Range::of(v), start: start(v, |x| md::number_text(v.ty, x)), dimensions: dimensions(v) };
+    let bytes = || BytesElem { attributes: VariableAttributes::of(v), start: md::start_text(v).map(|value| StartElem { value }) };
     match v.ty {
-        Type::Float64 => VariableElem::Float64(Float64Elem {
-            attributes: VariableAttributes::of(v),
-            unit: v.unit,
-            display_unit: v.display_unit,
-            range: Range::of(v),
-            start: v.start.map(real_text),
-            derivative: v.derivative_of,
-        }),
-        Type::Int32 => VariableElem::Int32(Int32Elem { attributes: VariableAttributes::of(v), range: Range::of(v), start: v.start.map(md::integer_text) }),
-        Type::Boolean => VariableElem::Boolean(BooleanElem { attributes: VariableAttributes::of(v), start: v.start.map(|s| s != 0.0) }),
+        Type::Float32 => VariableElem::Float32(float()),
+        Type::Float64 => VariableElem::Float64(float()),
+        Type::Int8 => VariableElem::Int8(integer()),
+        Type::UInt8 => VariableElem::UInt8(integer()),
+        Type::Int16 => VariableElem::Int16(integer()),
+        Type::UInt16 => VariableElem::UInt16(integer()),
+        Type::Int32 => VariableElem::Int32(integer()),
+        Type::UInt32 => VariableElem::UInt32(integer()),
+        Type::Int64 => VariableElem::Int64(integer()),
+        Type::UInt64 => VariableElem::UInt64(integer()),
+        Type::Boolean => VariableElem::Boolean(BooleanElem { attributes: VariableAttributes::of(v), start: start(v, |s| (s != 0.0).to_string()), dimensions: dimensions(v) }),
+        Type::String => VariableElem::String(bytes()),
+        Type::Binary => VariableElem::Binary(bytes()),
     }
 }
 
@@ -186,6 +247,7 @@ fn time(info: &ModelInfo) -> VariableElem<'static> {
         range: Range::NONE,
         start: None,
         derivative: None,
+        dimensions: Vec::new(),
     })
 }
 
@@ -236,13 +298,14 @@ fn event_indicator<'a>(info: &ModelInfo, k: usize, name: &'a str) -> VariableEle
         range: Range::NONE,
         start: None,
         derivative: None,
+        dimensions: Vec::new(),
     })
 }
 
 /// The `dependencies` of `v` by value reference, with `time` (value reference `time`) where
 /// it depends on time (the independent variable is a known, §2.4.8; it is listed last).
 fn dependencies(v: &Variable, time: ValueReference) -> Option<String> {
-    let list = md::dependency_list(v, |vr| vr as usize)?;
+    let list = md::dependency_list(v, |vr| Some(vr as usize))?;
     Some(match (v.depends_on_time, list.is_empty()) {
         (false, _) => list,
         (true, true) => time.to_string(),

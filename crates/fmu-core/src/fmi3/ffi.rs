@@ -22,7 +22,7 @@ use crate::model::Model;
 use crate::logger::{Callback, LogMessageFn, Logger};
 use crate::skin::{self, arrays, code, instance, null_argument, outcome, panic_caught, slice, slice_mut, text, with};
 use crate::status::Status;
-use crate::variables::{Type, ValueReference};
+use crate::variables::{Type, ValueReference, slot};
 use std::ffi::{c_char, c_int, c_void};
 use std::panic::catch_unwind;
 
@@ -65,6 +65,23 @@ fn scalars<M: Model>(inst: &Instance<M>, function: &str, n: usize, n_values: usi
         return Err(code(inst.fail(function, Status::Error, &format!("nValues = {n_values}, but the {n} value references are all scalars"))));
     }
     Ok(())
+}
+
+/// The value references and their values, `nValues` of them: one per scalar, an array's
+/// elements for an array (a model without arrays checks the count before the pointers, as
+/// the scalar functions of String and Binary do).
+unsafe fn references_and_values<'a, T, M: Model>(inst: &Instance<M>, function: &str, vr: *const ValueReference, n: usize, values: *mut T, n_values: usize) -> Result<(&'a [ValueReference], &'a mut [T]), c_int> {
+    if !Instance::<M>::HAS_ARRAYS {
+        scalars(inst, function, n, n_values)?;
+        return unsafe { arrays(inst, function, vr, n, values) };
+    }
+    let Some(vrs) = (unsafe { slice(vr, n) }) else { return Err(null_argument(inst, function, "valueReferences")) };
+    let expected = Instance::<M>::count_values(vrs);
+    if n_values != expected {
+        return Err(code(inst.fail(function, Status::Error, &format!("nValues = {n_values}, but the {n} value references stand for {expected} values"))));
+    }
+    let Some(values) = (unsafe { slice_mut(values, n_values) }) else { return Err(null_argument(inst, function, "values")) };
+    Ok((vrs, values))
 }
 
 /// Write `value` through an output pointer, or refuse a NULL one.
@@ -198,28 +215,18 @@ pub unsafe fn fmi3Reset<M: Model>(c: Component) -> c_int {
 
 unsafe fn get_values<M: Model, T>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, out: *mut T, n_values: usize, conv: impl Fn(f64) -> T + Copy) -> c_int {
     unsafe {
-        run::<M>(c, function, |inst| {
-            if let Err(s) = scalars(inst, function, n, n_values) {
-                return s;
-            }
-            match arrays(inst, function, vr, n, out) {
-                Ok((vrs, out)) => outcome(machine::get(inst, function, ty, vrs, out, conv)),
-                Err(s) => s,
-            }
+        run::<M>(c, function, |inst| match references_and_values(inst, function, vr, n, out, n_values) {
+            Ok((vrs, out)) => outcome(machine::get(inst, function, ty, vrs, out, conv)),
+            Err(s) => s,
         })
     }
 }
 
 unsafe fn set_values<M: Model, T: Copy>(c: Component, function: &'static str, ty: Type, vr: *const ValueReference, n: usize, values: *const T, n_values: usize, conv: impl Fn(T) -> f64) -> c_int {
     unsafe {
-        run::<M>(c, function, |inst| {
-            if let Err(s) = scalars(inst, function, n, n_values) {
-                return s;
-            }
-            match arrays(inst, function, vr, n, values as *mut T) {
-                Ok((vrs, values)) => outcome(machine::set(inst, function, ty, vrs, values, conv)),
-                Err(s) => s,
-            }
+        run::<M>(c, function, |inst| match references_and_values(inst, function, vr, n, values as *mut T, n_values) {
+            Ok((vrs, values)) => outcome(machine::set(inst, function, ty, vrs, values, conv)),
+            Err(s) => s,
         })
     }
 }
@@ -249,40 +256,103 @@ pub unsafe fn fmi3SetInt32<M: Model>(c: Component, vr: *const ValueReference, n:
     unsafe { set_values::<M, _>(c, "fmi3SetInt32", Type::Int32, vr, n, values, n_values, |x| x as f64) }
 }
 
-/// The types the models have no variables of: every value reference is unknown.
-unsafe fn untyped<M: Model>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, getter: bool) -> c_int {
-    unsafe { run::<M>(c, function, |inst| skin::no_variables_of_type(inst, function, vr, n, machine::check_typed(inst, function, getter))) }
-}
+/// The getters and setters of the numeric types beside Float64, Boolean and Int32: each value
+/// converted between the C type and its slot (`variables::Type`).
+macro_rules! numeric {
+    ($($get:ident, $set:ident, $c:ty, $ty:expr, |$g:ident| $to_c:expr, |$s:ident| $to_slot:expr;)*) => {$(
+        pub unsafe fn $get<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *mut $c, n_values: usize) -> c_int {
+            unsafe { get_values::<M, _>(c, stringify!($get), $ty, vr, n, values, n_values, |$g| $to_c) }
+        }
 
-macro_rules! untyped {
-    ($($name:ident($($arg:ident: $ty:ty),*) $getter:literal;)*) => {$(
-        pub unsafe fn $name<M: Model>(c: Component, vr: *const ValueReference, n: usize, $($arg: $ty),*) -> c_int {
-            unsafe { untyped::<M>(c, stringify!($name), vr, n, $getter) }
+        pub unsafe fn $set<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *const $c, n_values: usize) -> c_int {
+            unsafe { set_values::<M, _>(c, stringify!($set), $ty, vr, n, values, n_values, |$s: $c| $to_slot) }
         }
     )*};
 }
 
-untyped! {
-    fmi3GetFloat32(_values: *mut f32, _n_values: usize) true;
-    fmi3GetInt8(_values: *mut i8, _n_values: usize) true;
-    fmi3GetUInt8(_values: *mut u8, _n_values: usize) true;
-    fmi3GetInt16(_values: *mut i16, _n_values: usize) true;
-    fmi3GetUInt16(_values: *mut u16, _n_values: usize) true;
-    fmi3GetUInt32(_values: *mut u32, _n_values: usize) true;
-    fmi3GetInt64(_values: *mut i64, _n_values: usize) true;
-    fmi3GetUInt64(_values: *mut u64, _n_values: usize) true;
-    fmi3GetString(_values: *mut *const c_char, _n_values: usize) true;
-    fmi3GetBinary(_value_sizes: *mut usize, _values: *mut *const u8, _n_values: usize) true;
-    fmi3SetFloat32(_values: *const f32, _n_values: usize) false;
-    fmi3SetInt8(_values: *const i8, _n_values: usize) false;
-    fmi3SetUInt8(_values: *const u8, _n_values: usize) false;
-    fmi3SetInt16(_values: *const i16, _n_values: usize) false;
-    fmi3SetUInt16(_values: *const u16, _n_values: usize) false;
-    fmi3SetUInt32(_values: *const u32, _n_values: usize) false;
-    fmi3SetInt64(_values: *const i64, _n_values: usize) false;
-    fmi3SetUInt64(_values: *const u64, _n_values: usize) false;
-    fmi3SetString(_values: *const *const c_char, _n_values: usize) false;
-    fmi3SetBinary(_value_sizes: *const usize, _values: *const *const u8, _n_values: usize) false;
+numeric! {
+    fmi3GetFloat32, fmi3SetFloat32, f32, Type::Float32, |x| x as f32, |x| x as f64;
+    fmi3GetInt8, fmi3SetInt8, i8, Type::Int8, |x| x as i8, |x| x as f64;
+    fmi3GetUInt8, fmi3SetUInt8, u8, Type::UInt8, |x| x as u8, |x| x as f64;
+    fmi3GetInt16, fmi3SetInt16, i16, Type::Int16, |x| x as i16, |x| x as f64;
+    fmi3GetUInt16, fmi3SetUInt16, u16, Type::UInt16, |x| x as u16, |x| x as f64;
+    fmi3GetUInt32, fmi3SetUInt32, u32, Type::UInt32, |x| x as u32, |x| x as f64;
+    fmi3GetInt64, fmi3SetInt64, i64, Type::Int64, |x| slot::int64(x), |x| slot::from_int64(x);
+    fmi3GetUInt64, fmi3SetUInt64, u64, Type::UInt64, |x| slot::uint64(x), |x| slot::from_uint64(x);
+}
+
+pub unsafe fn fmi3GetString<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *mut *const c_char, n_values: usize) -> c_int {
+    const F: &str = "fmi3GetString";
+    unsafe {
+        run::<M>(c, F, |inst| {
+            if let Err(s) = scalars(inst, F, n, n_values) {
+                return s;
+            }
+            match arrays(inst, F, vr, n, values) {
+                Ok((vrs, out)) => outcome(machine::get_bytes(inst, F, |inst| inst.get_string(F, vrs, out))),
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+pub unsafe fn fmi3SetString<M: Model>(c: Component, vr: *const ValueReference, n: usize, values: *const *const c_char, n_values: usize) -> c_int {
+    const F: &str = "fmi3SetString";
+    unsafe {
+        run::<M>(c, F, |inst| {
+            if let Err(s) = scalars(inst, F, n, n_values) {
+                return s;
+            }
+            match arrays(inst, F, vr, n, values as *mut *const c_char) {
+                Ok((vrs, strings)) => match skin::c_strings(inst, F, strings) {
+                    Ok(bytes) => outcome(machine::set_bytes(inst, F, Type::String, vrs, &bytes)),
+                    Err(s) => s,
+                },
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+pub unsafe fn fmi3GetBinary<M: Model>(c: Component, vr: *const ValueReference, n: usize, value_sizes: *mut usize, values: *mut *const u8, n_values: usize) -> c_int {
+    const F: &str = "fmi3GetBinary";
+    unsafe {
+        run::<M>(c, F, |inst| {
+            if let Err(s) = scalars(inst, F, n, n_values) {
+                return s;
+            }
+            let Some(sizes) = slice_mut(value_sizes, n) else { return null_argument(inst, F, "valueSizes") };
+            match arrays(inst, F, vr, n, values) {
+                Ok((vrs, out)) => outcome(machine::get_bytes(inst, F, |inst| inst.get_binary(F, vrs, sizes, out))),
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+pub unsafe fn fmi3SetBinary<M: Model>(c: Component, vr: *const ValueReference, n: usize, value_sizes: *const usize, values: *const *const u8, n_values: usize) -> c_int {
+    const F: &str = "fmi3SetBinary";
+    unsafe {
+        run::<M>(c, F, |inst| {
+            if let Err(s) = scalars(inst, F, n, n_values) {
+                return s;
+            }
+            let Some(sizes) = slice(value_sizes, n) else { return null_argument(inst, F, "valueSizes") };
+            match arrays(inst, F, vr, n, values as *mut *const u8) {
+                Ok((vrs, pointers)) => {
+                    let mut bytes = Vec::with_capacity(n);
+                    for (&p, &size) in pointers.iter().zip(sizes) {
+                        match slice(p, size) {
+                            Some(b) => bytes.push(b),
+                            None => return null_argument(inst, F, "values[i] (with valueSizes[i] > 0)"),
+                        }
+                    }
+                    outcome(machine::set_bytes(inst, F, Type::Binary, vrs, &bytes))
+                }
+                Err(s) => s,
+            }
+        })
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

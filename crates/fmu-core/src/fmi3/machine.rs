@@ -125,15 +125,18 @@ pub fn get<T, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &
     if ty != Type::Float64 || !vrs.iter().any(|&vr| special(vr)) {
         return inst.get(function, ty, vrs, out, conv);
     }
-    for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
+    let mut rest = out;
+    for &vr in vrs {
+        let (values, tail) = rest.split_at_mut(Instance::<M>::elements(vr));
+        rest = tail;
         if vr == M::INFO.time {
-            *o = conv(inst.time());
+            values[0] = conv(inst.time());
         } else if special(vr) {
             let mut z = vec![0.0; indicators];
             inst.get_event_indicators(function, &mut z)?;
-            *o = conv(z[(vr - first) as usize]);
+            values[0] = conv(z[(vr - first) as usize]);
         } else {
-            inst.get(function, ty, std::slice::from_ref(&vr), std::slice::from_mut(o), conv)?;
+            inst.get(function, ty, std::slice::from_ref(&vr), values, conv)?;
         }
     }
     Ok(Status::Ok)
@@ -147,9 +150,15 @@ pub fn set<T: Copy, M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, 
     inst.set(function, ty, vrs, values, conv)
 }
 
-/// The other types' getters and setters: the models have no variables of them.
-pub fn check_typed<M: Model>(inst: &Instance<M>, function: &str, getter: bool) -> Result<(), Status> {
-    inst.check(function, if getter { allowed::GET } else { allowed::SET })
+/// fmi3GetString, fmi3GetBinary: `read` once the state allows a get.
+pub fn get_bytes<M: Model>(inst: &mut Instance<M>, function: &str, read: impl FnOnce(&mut Instance<M>) -> Outcome) -> Outcome {
+    inst.check(function, allowed::GET)?;
+    read(inst)
+}
+
+pub fn set_bytes<M: Model>(inst: &mut Instance<M>, function: &str, ty: Type, vrs: &[ValueReference], values: &[&[u8]]) -> Outcome {
+    inst.check(function, allowed::SET)?;
+    inst.set_bytes(function, ty, vrs, values)
 }
 
 pub fn save_state<M: Model>(inst: &mut Instance<M>, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {

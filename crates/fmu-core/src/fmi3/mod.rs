@@ -2,6 +2,9 @@
 //! instance core as FMI 2.0.
 
 pub mod description;
+#[doc(hidden)]
 pub mod exports;
+#[doc(hidden)]
 pub mod ffi;
+#[doc(hidden)]
 pub mod machine;
