@@ -115,10 +115,11 @@ pub struct Instance<M: Model> {
     schedule: Schedule,
     /// The model's event update asked to end the simulation (terminateSimulation).
     pub terminate_requested: bool,
-    /// The NUL-terminated copies of the Strings the last fmi2GetString / fmi3GetString
-    /// returned, which stay valid until the next such call (FMI 3.0 §2.2.6.1).
-    strings: Vec<CString>,
     pub logger: Logger,
+    /// The NUL-terminated copies of the Strings the last fmi2GetString / fmi3GetString
+    /// returned, which stay valid until the next such call (FMI 3.0 §2.2.6.1). Last, so that
+    /// the fields every call reads keep their places.
+    strings: Vec<CString>,
 }
 
 pub type Outcome = Result<Status, Status>;
@@ -242,8 +243,8 @@ impl<M: Model> Instance<M> {
             interval_reported: None,
             schedule: Schedule::default(),
             terminate_requested: false,
-            strings: Vec::new(),
             logger,
+            strings: Vec::new(),
         };
         inst.logger.log(Status::Ok, &format!("instantiated {} for {interface:?}", info.model_identifier));
         inst
@@ -388,13 +389,24 @@ impl<M: Model> Instance<M> {
     /// evaluation. `out` holds `count_values(vrs)` values (the skins check).
     pub fn get<T>(&mut self, function: &str, ty: Type, vrs: &[ValueReference], out: &mut [T], conv: impl Fn(f64) -> T) -> Outcome {
         self.readable(function, ty, vrs)?;
-        // The value array is found once (a match over the models), not once per reference.
+        // Finite inputs far outside the physical range (say 1e300 rad) can overflow an output;
+        // say so rather than hand a NaN or Inf to the importer's solver.
         let values = self.model.values();
+        // A model without arrays has one value per reference: the plain loop of the hot path
+        // (the element loop costs the plant's fmi2GetReal(4) 0.4 ns, `build/bench.sh`).
+        if !Self::HAS_ARRAYS {
+            for (&vr, o) in vrs.iter().zip(out) {
+                let x = values[vr as usize];
+                if !x.is_finite() && ty.is_float() {
+                    return Err(self.not_finite(function, vr, x));
+                }
+                *o = conv(x);
+            }
+            return Ok(Status::Ok);
+        }
         let mut out = out.iter_mut();
         for &vr in vrs {
             for (&x, o) in values[vr as usize..][..Self::elements(vr)].iter().zip(out.by_ref()) {
-                // Finite inputs far outside the physical range (say 1e300 rad) can overflow an
-                // output; say so rather than hand a NaN or Inf to the importer's solver.
                 if !x.is_finite() && ty.is_float() {
                     return Err(self.not_finite(function, vr, x));
                 }
@@ -417,30 +429,48 @@ impl<M: Model> Instance<M> {
         let required = Access::writable(ty, self.set_phase());
         let mut touches_parameters = false;
         let mut outside = false;
-        let mut given = values.iter();
-        for &vr in vrs {
-            let a = self.access_of(vr);
-            for &value in given.by_ref().take(Self::elements(vr)) {
-                let x = conv(value);
-                if !(a.meets(required) && (x.is_finite() || !ty.is_float())) {
-                    return Err(self.refuse_set(function, vr, ty, x));
-                }
-                if a.ranged() {
-                    outside |= self.check_range(function, vr, x)?;
-                }
+        // As in `get`: the plain loops for a model without arrays (the element loops cost the
+        // plant's fmi2SetReal(2) 3.4 ns and the controller's fmi2SetReal(4) 4 ns).
+        if !Self::HAS_ARRAYS {
+            for (&vr, &value) in vrs.iter().zip(values) {
+                let a = self.access_of(vr);
+                outside |= self.check_set(function, required, a, vr, ty, conv(value))?;
+                touches_parameters |= a.parameter();
             }
-            touches_parameters |= a.parameter();
-        }
-        let store = self.model.values_mut();
-        let mut given = values.iter();
-        for &vr in vrs {
-            for (slot, &value) in store[vr as usize..][..Self::elements(vr)].iter_mut().zip(given.by_ref()) {
-                *slot = conv(value);
+            let store = self.model.values_mut();
+            for (&vr, &value) in vrs.iter().zip(values) {
+                store[vr as usize] = conv(value);
+            }
+        } else {
+            let mut given = values.iter();
+            for &vr in vrs {
+                let a = self.access_of(vr);
+                for &value in given.by_ref().take(Self::elements(vr)) {
+                    outside |= self.check_set(function, required, a, vr, ty, conv(value))?;
+                }
+                touches_parameters |= a.parameter();
+            }
+            let store = self.model.values_mut();
+            let mut given = values.iter();
+            for &vr in vrs {
+                for (slot, &value) in store[vr as usize..][..Self::elements(vr)].iter_mut().zip(given.by_ref()) {
+                    *slot = conv(value);
+                }
             }
         }
         self.parameters_dirty |= touches_parameters;
         self.mark_stale();
         Ok(if outside { Status::Warning } else { Status::Ok })
+    }
+
+    /// May `x` be written to `vr` (access `a`)? Ok(true) where it lies outside the declared
+    /// range of an input (set, with a warning).
+    #[inline(always)]
+    fn check_set(&self, function: &str, required: Access, a: Access, vr: ValueReference, ty: Type, x: f64) -> Result<bool, Status> {
+        if !(a.meets(required) && (x.is_finite() || !ty.is_float())) {
+            return Err(self.refuse_set(function, vr, ty, x));
+        }
+        if a.ranged() { self.check_range(function, vr, x) } else { Ok(false) }
     }
 
     /// The first pass of every get: each reference of type `ty`, its class computed if out
