@@ -13,6 +13,9 @@ cd "$root"
 # `cargo test` does not rebuild the cdylib that the FFI tests load; build it first.
 cargo build --workspace --quiet
 cargo test --workspace
+# The core's public API is documented: missing docs are an error (#![deny(missing_docs)]), and
+# so is any rustdoc warning.
+RUSTDOCFLAGS="-D warnings" cargo doc -p fmu-core --no-deps --quiet
 "$root/build/valgrind.sh"
 "$root/tests/windows/run.sh"
 "$root/tests/windows/rust-tests.sh"

@@ -19,7 +19,7 @@ pub struct Project {
     pub after: fn(Fmi, &Path, &Written) -> Result<(), String>,
 }
 
-const USAGE: &str = "[--lib PATH] [--win-lib PATH] [--out DIR] [--descriptions DIR]";
+const USAGE: &str = "[--lib PATH] [--win-lib PATH | --no-win] [--out DIR] [--descriptions DIR]";
 
 /// The command of a library that needs nothing beyond its FMUs: `main` with the defaults
 /// (no committed descriptions, no other archives).
@@ -38,7 +38,8 @@ pub fn main(project: &Project) {
 
 /// `main` without the exit: the arguments are those after the command's name.
 ///
-/// Defaults, relative to the working directory: `--lib target/release/lib<library>.so`,
+/// `--no-win` writes FMUs with the Linux binary alone. Defaults, relative to the working
+/// directory: `--lib target/release/lib<library>.so`,
 /// `--win-lib target/win64/x86_64-pc-windows-gnu/release/<library>.dll` (where a
 /// `--target-dir target/win64` build for `x86_64-pc-windows-gnu` puts it), `--out target/fmu`.
 pub fn run(project: &Project, args: impl IntoIterator<Item = String>) -> Result<(), String> {
@@ -46,6 +47,7 @@ pub fn run(project: &Project, args: impl IntoIterator<Item = String>) -> Result<
     let mut win_lib = PathBuf::from(format!("target/win64/x86_64-pc-windows-gnu/release/{}.dll", project.library));
     let mut out = PathBuf::from("target/fmu");
     let mut descriptions = project.descriptions.map(PathBuf::from);
+    let mut windows = true;
     let mut args = args.into_iter();
     while let Some(a) = args.next() {
         let mut value = || args.next().map(PathBuf::from).ok_or(format!("{a} needs a value"));
@@ -54,13 +56,15 @@ pub fn run(project: &Project, args: impl IntoIterator<Item = String>) -> Result<
             "--win-lib" => win_lib = value()?,
             "--out" => out = value()?,
             "--descriptions" => descriptions = Some(value()?),
+            // Linux only, for a first FMU before the Windows toolchain is set up.
+            "--no-win" => windows = false,
             _ => return Err(format!("unknown argument {a}; usage: {} {USAGE}", project.command)),
         }
     }
-    let binaries = vec![
-        Binary::read(&LINUX_X86_64, &lib, "cargo build --release")?,
-        Binary::read(&WINDOWS_X86_64, &win_lib, "cargo build --release --target x86_64-pc-windows-gnu")?,
-    ];
+    let mut binaries = vec![Binary::read(&LINUX_X86_64, &lib, "cargo build --release")?];
+    if windows {
+        binaries.push(Binary::read(&WINDOWS_X86_64, &win_lib, "cargo build --release --target x86_64-pc-windows-gnu")?);
+    }
     let package = Package { models: project.models, binaries, out, descriptions };
     for fmi in Fmi::BOTH {
         let written = package.write(fmi)?;
