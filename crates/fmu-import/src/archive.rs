@@ -264,6 +264,8 @@ fn create_private_dir(stem: &str) -> Result<PrivateDir, Error> {
     loop {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let dir = std::env::temp_dir().join(format!("{stem}-{}-{n}", std::process::id()));
+        // Mutable for the Unix mode only.
+        #[cfg_attr(not(unix), allow(unused_mut))]
         let mut builder = std::fs::DirBuilder::new();
         #[cfg(unix)]
         std::os::unix::fs::DirBuilderExt::mode(&mut builder, 0o700);
