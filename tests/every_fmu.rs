@@ -5,6 +5,8 @@
 //! - every variable reads through the getter of its own type, with its number of values, and
 //!   through no other; an unknown value reference, NULL arrays and non-finite floats are
 //!   errors with a message, and the instance can still be freed;
+//! - Model Exchange's directional derivatives of the state derivatives, where declared, are
+//!   their central differences;
 //! - an FMU state, serialized and restored after every input was changed and time moved on,
 //!   continues with the same bits (Co-Simulation steps, and Model Exchange by forward Euler with
 //!   its events handled).
@@ -498,7 +500,7 @@ fn fmi2_fmu_states_restore_to_the_same_bits() {
 // ---------------------------------------------------------------------------------------------
 // Both versions
 
-/// What the FMU state test does with an instance, in either version.
+/// What the generic tests do with an instance, in either version.
 trait Importer {
     type C: Copy;
     fn name(&self) -> &str;
@@ -511,6 +513,12 @@ trait Importer {
     /// Deserialize `bytes`, set the state and free it.
     fn restore(&self, c: Self::C, bytes: &[u8]);
     fn free(&self, c: Self::C);
+    fn summary(&self) -> &Summary;
+    fn continuous_states(&self, c: Self::C) -> Vec<f64>;
+    /// The state derivatives with the continuous states set to `x`.
+    fn derivatives_at(&self, c: Self::C, x: &[f64]) -> Vec<f64>;
+    /// ∂unknowns/∂known at the states `x` (a seed of 1).
+    fn directional(&self, c: Self::C, x: &[f64], unknowns: &[u32], known: u32) -> Vec<f64>;
 }
 
 /// Save at t1; run on to t2 and take every value; change every input and run on; restore the
@@ -577,6 +585,31 @@ impl Importer for Fmu3<'_> {
     fn free(&self, c: fmi3::Instance) {
         unsafe { (self.f.free_instance)(c) }
     }
+    fn summary(&self) -> &Summary {
+        self.s
+    }
+    fn continuous_states(&self, c: fmi3::Instance) -> Vec<f64> {
+        let mut x = vec![0.0; self.s.states];
+        assert_eq!(unsafe { (self.f.get_continuous_states)(c, x.as_mut_ptr(), x.len()) }, fmi3::OK, "{}", self.name);
+        x
+    }
+    fn derivatives_at(&self, c: fmi3::Instance, x: &[f64]) -> Vec<f64> {
+        let mut dx = vec![0.0; x.len()];
+        unsafe {
+            assert_eq!((self.f.set_continuous_states)(c, x.as_ptr(), x.len()), fmi3::OK, "{}", self.name);
+            assert_eq!((self.f.get_continuous_state_derivatives)(c, dx.as_mut_ptr(), dx.len()), fmi3::OK, "{}", self.name);
+        }
+        dx
+    }
+    fn directional(&self, c: fmi3::Instance, x: &[f64], unknowns: &[u32], known: u32) -> Vec<f64> {
+        let mut column = vec![0.0; unknowns.len()];
+        unsafe {
+            assert_eq!((self.f.set_continuous_states)(c, x.as_ptr(), x.len()), fmi3::OK, "{}", self.name);
+            let status = (self.f.get_directional_derivative)(c, unknowns.as_ptr(), unknowns.len(), &known, 1, &1.0, 1, column.as_mut_ptr(), column.len());
+            assert_eq!(status, fmi3::OK, "{}", self.name);
+        }
+        column
+    }
 }
 
 impl Importer for Fmu2<'_> {
@@ -619,4 +652,80 @@ impl Importer for Fmu2<'_> {
     fn free(&self, c: fmi2::Component) {
         unsafe { (self.f.free_instance)(c) }
     }
+    fn summary(&self) -> &Summary {
+        self.s
+    }
+    fn continuous_states(&self, c: fmi2::Component) -> Vec<f64> {
+        let mut x = vec![0.0; self.s.states];
+        assert_eq!(unsafe { (self.f.get_continuous_states)(c, x.as_mut_ptr(), x.len()) }, fmi2::OK, "{}", self.name);
+        x
+    }
+    fn derivatives_at(&self, c: fmi2::Component, x: &[f64]) -> Vec<f64> {
+        let mut dx = vec![0.0; x.len()];
+        unsafe {
+            assert_eq!((self.f.set_continuous_states)(c, x.as_ptr(), x.len()), fmi2::OK, "{}", self.name);
+            assert_eq!((self.f.get_derivatives)(c, dx.as_mut_ptr(), dx.len()), fmi2::OK, "{}", self.name);
+        }
+        dx
+    }
+    fn directional(&self, c: fmi2::Component, x: &[f64], unknowns: &[u32], known: u32) -> Vec<f64> {
+        let mut column = vec![0.0; unknowns.len()];
+        unsafe {
+            assert_eq!((self.f.set_continuous_states)(c, x.as_ptr(), x.len()), fmi2::OK, "{}", self.name);
+            let status = (self.f.get_directional_derivative)(c, unknowns.as_ptr(), unknowns.len(), &known, 1, &1.0, column.as_mut_ptr());
+            assert_eq!(status, fmi2::OK, "{}", self.name);
+        }
+        column
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Directional derivatives (Model Exchange, where the description declares them)
+
+#[test]
+fn fmi3_directional_derivatives_are_the_jacobian() {
+    let mut findings = Findings::default();
+    let mut checked = Vec::new();
+    each_fmi3(|m, me| directional_check(m, me, &mut checked, &mut findings));
+    // The plant, the controller and VanDerPol declare them.
+    assert!(checked.len() >= 3, "directional derivatives checked for {checked:?} only");
+    findings.assert_none();
+}
+
+#[test]
+fn fmi2_directional_derivatives_are_the_jacobian() {
+    let mut findings = Findings::default();
+    let mut checked = Vec::new();
+    each_fmi2(|m, me| directional_check(m, me, &mut checked, &mut findings));
+    assert!(checked.len() >= 3, "directional derivatives checked for {checked:?} only");
+    findings.assert_none();
+}
+
+/// Model Exchange with directional derivatives: at a point two Euler steps in, each column of
+/// ∂der/∂x by the FMU against central differences of its own derivatives.
+fn directional_check<I: Importer>(m: &I, me: bool, checked: &mut Vec<String>, findings: &mut Findings) {
+    let s = m.summary();
+    if !me || !s.directional_derivatives || s.derivatives.is_empty() {
+        return;
+    }
+    checked.push(m.name().to_string());
+    let c = m.initialized(true, next_env());
+    let mut t = 0.0;
+    m.advance(c, true, &mut t, 2, 0.01);
+    let x0 = m.continuous_states(c);
+    let unknowns: Vec<u32> = s.derivatives.iter().map(|d| d.0).collect();
+    for (j, &(_, state)) in s.derivatives.iter().enumerate() {
+        let eps = 1e-6 * x0[j].abs().max(1.0);
+        let mut up = x0.clone();
+        up[j] += eps;
+        let mut down = x0.clone();
+        down[j] -= eps;
+        let (fu, fd) = (m.derivatives_at(c, &up), m.derivatives_at(c, &down));
+        let column = m.directional(c, &x0, &unknowns, state);
+        for (i, ((u, d), dd)) in fu.iter().zip(&fd).zip(&column).enumerate() {
+            let fd = (u - d) / (2.0 * eps);
+            findings.check((fd - dd).abs() <= 1e-5 * (1.0 + fd.abs()), || format!("{} (FMI {}): d der[{i}] / d x[{j}]: directional {dd}, central difference {fd}", m.name(), s.fmi_version));
+        }
+    }
+    m.free(c);
 }

@@ -56,7 +56,9 @@ pub struct Library(pub &'static fmu_import::Library);
 
 impl Library {
     pub fn open() -> Library {
-        Library(fmu_import::Library::open(library_path()).unwrap_or_else(|e| panic!("{e}")).leak())
+        // Held by a static, so that memcheck sees it reachable, not lost (build/valgrind.sh).
+        static LIBRARY: std::sync::OnceLock<&'static fmu_import::Library> = std::sync::OnceLock::new();
+        Library(LIBRARY.get_or_init(|| fmu_import::Library::open(library_path()).unwrap_or_else(|e| panic!("{e}")).leak()))
     }
 
     /// The symbol's address, NULL if it is not exported.

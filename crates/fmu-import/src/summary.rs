@@ -19,6 +19,8 @@ pub struct SummaryVariable {
     pub start: Option<String>,
     /// Elements: the product of the dimensions, 1 for a scalar.
     pub elements: usize,
+    /// A state derivative: the value reference of its state.
+    pub derivative_of: Option<u32>,
 }
 
 impl SummaryVariable {
@@ -43,6 +45,11 @@ pub struct Summary {
     /// Continuous states: the derivatives listed in ModelStructure.
     pub states: usize,
     pub event_indicators: usize,
+    /// The state derivatives in the order of the continuous states: (its value reference, its
+    /// state's).
+    pub derivatives: Vec<(u32, u32)>,
+    /// Model Exchange declares directional derivatives.
+    pub directional_derivatives: bool,
 }
 
 impl Summary {
@@ -55,6 +62,9 @@ impl Summary {
         let mut open: Option<SummaryVariable> = None;
         let mut in_variables = false;
         let mut in_structure = false;
+        let mut in_derivatives = false;
+        // FMI 2.0 names the derivatives by index (1-based), FMI 3.0 by value reference.
+        let mut listed: Vec<u32> = Vec::new();
         loop {
             let event = reader.read_event().map_err(|e| bad(&e))?;
             let (e, empty) = match &event {
@@ -64,6 +74,7 @@ impl Summary {
                     match e.name().into_inner() {
                         "ModelVariables" => in_variables = false,
                         "ModelStructure" => in_structure = false,
+                        "Derivatives" => in_derivatives = false,
                         "ScalarVariable" => s.variables.extend(open.take()),
                         // FMI 3.0: the end of a typed variable with children.
                         name if in_variables && s.fmi_version != "2.0" && !matches!(name, "Dimension" | "Start") => s.variables.extend(open.take()),
@@ -85,13 +96,23 @@ impl Summary {
                     }
                 }
                 "ModelExchange" | "CoSimulation" => {
-                    if name == "ModelExchange" { s.model_exchange = true } else { s.co_simulation = true }
+                    if name == "ModelExchange" {
+                        s.model_exchange = true;
+                        let flag = attr(if s.fmi_version == "2.0" { "providesDirectionalDerivative" } else { "providesDirectionalDerivatives" })?;
+                        s.directional_derivatives = flag.as_deref() == Some("true");
+                    } else {
+                        s.co_simulation = true
+                    }
                     s.model_identifier = attr("modelIdentifier")?.unwrap_or_default();
                 }
                 "ModelVariables" => in_variables = true,
                 "ModelStructure" => in_structure = true,
-                "Derivatives" if in_structure => {}
-                "ContinuousStateDerivative" if in_structure => s.states += 1,
+                "Derivatives" if in_structure => in_derivatives = !empty,
+                "ContinuousStateDerivative" if in_structure => {
+                    s.states += 1;
+                    listed.push(attr("valueReference")?.ok_or_else(|| bad(&"a ContinuousStateDerivative without valueReference"))?.parse().map_err(|e| bad(&e))?);
+                }
+                "Unknown" if in_derivatives => listed.push(attr("index")?.ok_or_else(|| bad(&"an Unknown without index"))?.parse().map_err(|e| bad(&e))?),
                 "EventIndicator" if in_structure => s.event_indicators += 1,
                 "Unknown" if in_structure && s.fmi_version == "2.0" => {}
                 "Dimension" if open.is_some() => {
@@ -107,8 +128,11 @@ impl Summary {
                         other => other.to_string(),
                     };
                     v.start = attr("start")?;
-                    if v.ty == "Float64" && attr("derivative")?.is_some() {
+                    if v.ty == "Float64"
+                        && let Some(d) = attr("derivative")?
+                    {
                         s.states += 1;
+                        v.derivative_of = Some(d.parse().map_err(|e| bad(&e))?);
                     }
                 }
                 _ if in_variables && open.is_none() => {
@@ -121,6 +145,7 @@ impl Summary {
                         initial: attr("initial")?,
                         start: attr("start")?,
                         elements: 1,
+                        derivative_of: attr("derivative")?.map(|d| d.parse()).transpose().map_err(|e| bad(&e))?,
                     };
                     if empty {
                         s.variables.push(v);
@@ -133,6 +158,20 @@ impl Summary {
         }
         if s.fmi_version != "2.0" && s.fmi_version != "3.0" {
             return Err(bad(&format!("fmiVersion {:?} is neither 2.0 nor 3.0", s.fmi_version)));
+        }
+        if s.fmi_version == "2.0" {
+            // Indices (1-based) into ModelVariables, to value references.
+            let vr_at = |k: u32| s.variables.get(k as usize - 1).map(|v| v.value_reference).ok_or_else(|| bad(&format!("index {k} names no variable")));
+            let resolved = s.variables.iter().map(|v| v.derivative_of.map(vr_at).transpose()).collect::<Result<Vec<_>, _>>()?;
+            let listed_vrs = listed.iter().map(|&k| vr_at(k)).collect::<Result<Vec<_>, _>>()?;
+            for (v, r) in s.variables.iter_mut().zip(resolved) {
+                v.derivative_of = r;
+            }
+            listed = listed_vrs;
+        }
+        for vr in listed {
+            let state = s.variables.iter().find(|v| v.value_reference == vr).and_then(|v| v.derivative_of).ok_or_else(|| bad(&format!("derivative {vr} names no state")))?;
+            s.derivatives.push((vr, state));
         }
         for v in &mut s.variables {
             if v.variability.is_empty() {
@@ -175,6 +214,8 @@ mod tests {
         assert_eq!((s.token.as_str(), s.model_exchange, s.co_simulation, s.states, s.event_indicators), ("{g}", true, false, 1, 1));
         assert_eq!(s.variables.iter().map(|v| v.ty.as_str()).collect::<Vec<_>>(), ["Float64", "Float64", "Int32"]);
         assert_eq!(s.variable("n").unwrap().start.as_deref(), Some("4"));
+        assert_eq!(s.derivatives, []);
+        assert_eq!(s.variable("der(x)").unwrap().derivative_of, Some(1));
         let v3 = r#"<fmiModelDescription fmiVersion="3.0" modelName="M" instantiationToken="{t}">
             <CoSimulation modelIdentifier="M"/>
             <ModelVariables>
