@@ -729,3 +729,219 @@ fn directional_check<I: Importer>(m: &I, me: bool, checked: &mut Vec<String>, fi
     }
     m.free(c);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Random call sequences: every function, in any order
+
+/// A small deterministic generator (64-bit LCG, Knuth's MMIX constants), so that a finding
+/// names a sequence that can be replayed.
+struct Lcg(u64);
+
+impl Lcg {
+    fn below(&mut self, n: usize) -> usize {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 33) % n as u64) as usize
+    }
+}
+
+/// `steps` calls (and now and then a free and a new instance), each of which must work (OK,
+/// Warning, Discard) or fail with fmiError and a message through the logger; the instance is
+/// freed at the end, whatever state the sequence left it in. Half the calls follow `script`, a
+/// lifecycle that is started again where a call of it fails, so that the sequences reach the
+/// states deep in it; the other half are drawn from all `calls`.
+#[allow(clippy::too_many_arguments)]
+fn random_sequence<C: Copy>(name: &str, seed: u64, steps: usize, calls: &[(&'static str, &dyn Fn(C) -> c_int)], script: &[&str], instantiate: &dyn Fn(usize) -> C, free: &dyn Fn(C), worked: &mut std::collections::BTreeMap<&'static str, usize>, findings: &mut Findings) {
+    let index = |name: &str| calls.iter().position(|c| c.0 == name).unwrap_or_else(|| panic!("{name} is not a call"));
+    let script: Vec<usize> = script.iter().map(|s| index(s)).collect();
+    let mut at = 0;
+    let mut rng = Lcg(seed);
+    let mut env = next_env();
+    let mut c = instantiate(env);
+    let mut trail: Vec<&str> = Vec::new();
+    for _ in 0..steps {
+        if rng.below(40) == 0 {
+            free(c);
+            env = next_env();
+            c = instantiate(env);
+            trail.push("(new instance)");
+            continue;
+        }
+        let scripted = rng.below(2) == 0;
+        let (call, f) = calls[if scripted { script[at] } else { rng.below(calls.len()) }];
+        trail.push(call);
+        LOG.lock().unwrap().retain(|e| e.0 != env);
+        let status = f(c);
+        if scripted {
+            at = if matches!(status, 0 | 1) { (at + 1) % script.len() } else { 0 };
+        }
+        let fine = matches!(status, 0..=2) || (status == 3 && logged(env));
+        *worked.entry(call).or_default() += matches!(status, 0 | 1) as usize;
+        findings.check(fine, || format!("{name} (seed {seed}): {call} returned {status} without a message, after {:?}", &trail[trail.len().saturating_sub(8)..]));
+    }
+    free(c);
+}
+
+/// The FMI 3.0 functions that take an instance, with arguments that are valid in some state:
+/// the FMU's own value references and array sizes.
+type Calls<'a, C> = Vec<(&'static str, Box<dyn Fn(C) -> c_int + 'a>)>;
+
+fn fmi3_calls<'a>(m: &'a Fmu3<'a>) -> Calls<'a, fmi3::Instance> {
+    let n = m.s.states;
+    let z = m.s.event_indicators;
+    let float = m.s.variables.iter().find(|v| v.ty == "Float64" && v.causality != "independent").map_or(0, |v| v.value_reference);
+    let input = m.s.variables.iter().find(|v| v.ty == "Float64" && v.causality == "input").or_else(|| m.s.variables.iter().find(|v| v.ty == "Float64" && v.has_start()));
+    let (input_vr, input_n) = input.map_or((0, 1), |v| (v.value_reference, v.elements));
+    let f = &m.f;
+    unsafe {
+        vec![
+            ("fmi3EnterInitializationMode", Box::new(move |c| (f.enter_initialization_mode)(c, false, 0.0, 0.0, false, 0.0)) as Box<dyn Fn(fmi3::Instance) -> c_int>),
+            ("fmi3ExitInitializationMode", Box::new(move |c| (f.exit_initialization_mode)(c))),
+            ("fmi3EnterEventMode", Box::new(move |c| (f.enter_event_mode)(c))),
+            ("fmi3Terminate", Box::new(move |c| (f.terminate)(c))),
+            ("fmi3Reset", Box::new(move |c| (f.reset)(c))),
+            ("fmi3GetFloat64", Box::new(move |c| (f.get_float64)(c, &float, 1, [0.0; 1].as_mut_ptr(), 1))),
+            ("fmi3SetFloat64", Box::new(move |c| (f.set_float64)(c, &input_vr, 1, vec![0.5; input_n].as_ptr(), input_n))),
+            ("fmi3DoStep", Box::new(move |c| {
+                let (mut e, mut t, mut r, mut l) = (false, false, false, 0.0);
+                (f.do_step)(c, 0.0, 0.01, false, &mut e, &mut t, &mut r, &mut l)
+            })),
+            ("fmi3UpdateDiscreteStates", Box::new(move |c| {
+                let mut b = [false; 5];
+                let mut next = 0.0;
+                let [a, b1, c1, d, e] = &mut b;
+                (f.update_discrete_states)(c, a, b1, c1, d, e, &mut next)
+            })),
+            ("fmi3EnterContinuousTimeMode", Box::new(move |c| (f.enter_continuous_time_mode)(c))),
+            ("fmi3SetTime", Box::new(move |c| (f.set_time)(c, 0.01))),
+            ("fmi3CompletedIntegratorStep", Box::new(move |c| (f.completed_integrator_step)(c, true, &mut false, &mut false))),
+            ("fmi3GetContinuousStates", Box::new(move |c| (f.get_continuous_states)(c, vec![0.0; n].as_mut_ptr(), n))),
+            ("fmi3SetContinuousStates", Box::new(move |c| (f.set_continuous_states)(c, vec![0.5; n].as_ptr(), n))),
+            ("fmi3GetContinuousStateDerivatives", Box::new(move |c| (f.get_continuous_state_derivatives)(c, vec![0.0; n].as_mut_ptr(), n))),
+            ("fmi3GetEventIndicators", Box::new(move |c| (f.get_event_indicators)(c, vec![0.0; z].as_mut_ptr(), z))),
+            ("fmi3GetNominalsOfContinuousStates", Box::new(move |c| (f.get_nominals_of_continuous_states)(c, vec![0.0; n].as_mut_ptr(), n))),
+            ("fmi3GetFMUState + fmi3FreeFMUState", Box::new(move |c| {
+                let mut s: fmi3::FmuState = std::ptr::null_mut();
+                let status = (f.get_fmu_state)(c, &mut s);
+                if !s.is_null() {
+                    assert_eq!((f.free_fmu_state)(c, &mut s), fmi3::OK);
+                }
+                status
+            })),
+        ]
+    }
+}
+
+fn fmi2_calls<'a>(m: &'a Fmu2<'a>) -> Calls<'a, fmi2::Component> {
+    let n = m.s.states;
+    let z = m.s.event_indicators;
+    let float = m.s.variables.iter().find(|v| v.ty == "Float64").map_or(0, |v| v.value_reference);
+    let input = m.s.variables.iter().find(|v| v.ty == "Float64" && v.causality == "input").or_else(|| m.s.variables.iter().find(|v| v.ty == "Float64" && v.has_start())).map_or(0, |v| v.value_reference);
+    let f = &m.f;
+    unsafe {
+        vec![
+            ("fmi2SetupExperiment", Box::new(move |c| (f.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0)) as Box<dyn Fn(fmi2::Component) -> c_int>),
+            ("fmi2EnterInitializationMode", Box::new(move |c| (f.enter_initialization_mode)(c))),
+            ("fmi2ExitInitializationMode", Box::new(move |c| (f.exit_initialization_mode)(c))),
+            ("fmi2Terminate", Box::new(move |c| (f.terminate)(c))),
+            ("fmi2Reset", Box::new(move |c| (f.reset)(c))),
+            ("fmi2GetReal", Box::new(move |c| (f.get_real)(c, &float, 1, &mut 0.0))),
+            ("fmi2SetReal", Box::new(move |c| (f.set_real)(c, &input, 1, &0.5))),
+            ("fmi2DoStep", Box::new(move |c| (f.do_step)(c, 0.0, 0.01, 1))),
+            ("fmi2EnterEventMode", Box::new(move |c| (f.enter_event_mode)(c))),
+            ("fmi2NewDiscreteStates", Box::new(move |c| {
+                let mut info = fmi2::EventInfo { new_discrete_states_needed: 0, terminate_simulation: 0, nominals_of_continuous_states_changed: 0, values_of_continuous_states_changed: 0, next_event_time_defined: 0, next_event_time: 0.0 };
+                (f.new_discrete_states)(c, &mut info)
+            })),
+            ("fmi2EnterContinuousTimeMode", Box::new(move |c| (f.enter_continuous_time_mode)(c))),
+            ("fmi2SetTime", Box::new(move |c| (f.set_time)(c, 0.01))),
+            ("fmi2CompletedIntegratorStep", Box::new(move |c| (f.completed_integrator_step)(c, 1, &mut 0, &mut 0))),
+            ("fmi2GetContinuousStates", Box::new(move |c| (f.get_continuous_states)(c, vec![0.0; n].as_mut_ptr(), n))),
+            ("fmi2SetContinuousStates", Box::new(move |c| (f.set_continuous_states)(c, vec![0.5; n].as_ptr(), n))),
+            ("fmi2GetDerivatives", Box::new(move |c| (f.get_derivatives)(c, vec![0.0; n].as_mut_ptr(), n))),
+            ("fmi2GetEventIndicators", Box::new(move |c| (f.get_event_indicators)(c, vec![0.0; z].as_mut_ptr(), z))),
+            ("fmi2GetNominalsOfContinuousStates", Box::new(move |c| (f.get_nominals_of_continuous_states)(c, vec![0.0; n].as_mut_ptr(), n))),
+            ("fmi2GetFMUstate + fmi2FreeFMUstate", Box::new(move |c| {
+                let mut s: fmi2::FmuState = std::ptr::null_mut();
+                let status = (f.get_fmu_state)(c, &mut s);
+                if !s.is_null() {
+                    assert_eq!((f.free_fmu_state)(c, &mut s), fmi2::OK);
+                }
+                status
+            })),
+        ]
+    }
+}
+
+/// The lifecycles the sequences follow half the time.
+const CS3: &[&str] = &["fmi3Reset", "fmi3EnterInitializationMode", "fmi3SetFloat64", "fmi3ExitInitializationMode", "fmi3DoStep", "fmi3GetFloat64", "fmi3DoStep", "fmi3GetFMUState + fmi3FreeFMUState", "fmi3Terminate"];
+const ME3: &[&str] = &[
+    "fmi3Reset",
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3UpdateDiscreteStates",
+    "fmi3EnterContinuousTimeMode",
+    "fmi3GetContinuousStates",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3SetTime",
+    "fmi3SetContinuousStates",
+    "fmi3CompletedIntegratorStep",
+    "fmi3GetEventIndicators",
+    "fmi3EnterEventMode",
+    "fmi3UpdateDiscreteStates",
+    "fmi3Terminate",
+];
+const CS2: &[&str] = &["fmi2Reset", "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2SetReal", "fmi2ExitInitializationMode", "fmi2DoStep", "fmi2GetReal", "fmi2Terminate"];
+const ME2: &[&str] = &[
+    "fmi2Reset",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2GetDerivatives",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2CompletedIntegratorStep",
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2Terminate",
+];
+
+/// Sequences per FMU and interface (AERO_FMU_RANDOM_CASES, 20 by default; valgrind runs 8).
+fn sequences() -> u64 {
+    std::env::var("AERO_FMU_RANDOM_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(20)
+}
+
+#[test]
+fn fmi3_random_call_sequences_work_or_fail_with_a_message() {
+    let mut findings = Findings::default();
+    let mut worked = std::collections::BTreeMap::new();
+    each_fmi3(|m, me| {
+        let calls = fmi3_calls(m);
+        let calls: Vec<(&'static str, &dyn Fn(fmi3::Instance) -> c_int)> = calls.iter().map(|(n, f)| (*n, f.as_ref())).collect();
+        for seed in 0..sequences() {
+            random_sequence(&format!("{} (ME {me})", m.name), seed, 200, &calls, if me { ME3 } else { CS3 }, &|env| m.instantiate(me, env), &|c| unsafe { (m.f.free_instance)(c) }, &mut worked, &mut findings);
+        }
+    });
+    findings.assert_none();
+    // The sequences reach the states where each function works.
+    let never: Vec<_> = worked.iter().filter(|w| *w.1 == 0).map(|w| *w.0).collect();
+    assert!(never.is_empty(), "never returned OK: {never:?} ({worked:?})");
+}
+
+#[test]
+fn fmi2_random_call_sequences_work_or_fail_with_a_message() {
+    let mut findings = Findings::default();
+    let mut worked = std::collections::BTreeMap::new();
+    each_fmi2(|m, me| {
+        let calls = fmi2_calls(m);
+        let calls: Vec<(&'static str, &dyn Fn(fmi2::Component) -> c_int)> = calls.iter().map(|(n, f)| (*n, f.as_ref())).collect();
+        for seed in 0..sequences() {
+            random_sequence(&format!("{} (ME {me})", m.name), seed, 200, &calls, if me { ME2 } else { CS2 }, &|env| m.instantiate(me, env), &|c| unsafe { (m.f.free_instance)(c) }, &mut worked, &mut findings);
+        }
+    });
+    findings.assert_none();
+    // The sequences reach the states where each function works.
+    let never: Vec<_> = worked.iter().filter(|w| *w.1 == 0).map(|w| *w.0).collect();
+    assert!(never.is_empty(), "never returned OK: {never:?} ({worked:?})");
+}
