@@ -427,30 +427,35 @@ impl<M: Model> Instance<M> {
     /// nothing.
     pub fn set<T: Copy>(&mut self, function: &str, ty: Type, vrs: &[ValueReference], values: &[T], conv: impl Fn(T) -> f64) -> Outcome {
         let required = Access::writable(ty, self.set_phase());
-        let mut touches_parameters = false;
-        let mut outside = false;
-        // As in `get`: the plain loops for a model without arrays (the element loops cost the
-        // plant's fmi2SetReal(2) 3.4 ns and the controller's fmi2SetReal(4) 4 ns).
+        // The first pass checks what every value needs and collects the variables' access bits,
+        // so that the rarer checks (declared ranges) and the parameters' bookkeeping run once per
+        // call: with them in the loop its state no longer fit in registers (the plant's
+        // fmi2SetReal(2) cost 1.4 ns more, build/bench.sh).
+        let mut all = Access::NONE;
+        // As in `get`: the plain loops for a model without arrays.
         if !Self::HAS_ARRAYS {
             for (&vr, &value) in vrs.iter().zip(values) {
                 let a = self.access_of(vr);
-                outside |= self.check_set(function, required, a, vr, ty, conv(value))?;
-                touches_parameters |= a.parameter();
-            }
-            let store = self.model.values_mut();
-            for (&vr, &value) in vrs.iter().zip(values) {
-                store[vr as usize] = conv(value);
+                self.check_set(function, required, a, vr, ty, conv(value))?;
+                all = all.with(a);
             }
         } else {
             let mut given = values.iter();
             for &vr in vrs {
                 let a = self.access_of(vr);
                 for &value in given.by_ref().take(Self::elements(vr)) {
-                    outside |= self.check_set(function, required, a, vr, ty, conv(value))?;
+                    self.check_set(function, required, a, vr, ty, conv(value))?;
                 }
-                touches_parameters |= a.parameter();
+                all = all.with(a);
             }
-            let store = self.model.values_mut();
+        }
+        let outside = all.ranged() && self.check_ranges(function, vrs, values, &conv)?;
+        let store = self.model.values_mut();
+        if !Self::HAS_ARRAYS {
+            for (&vr, &value) in vrs.iter().zip(values) {
+                store[vr as usize] = conv(value);
+            }
+        } else {
             let mut given = values.iter();
             for &vr in vrs {
                 for (slot, &value) in store[vr as usize..][..Self::elements(vr)].iter_mut().zip(given.by_ref()) {
@@ -458,19 +463,36 @@ impl<M: Model> Instance<M> {
                 }
             }
         }
-        self.parameters_dirty |= touches_parameters;
+        self.parameters_dirty |= all.parameter();
         self.mark_stale();
         Ok(if outside { Status::Warning } else { Status::Ok })
     }
 
-    /// May `x` be written to `vr` (access `a`)? Ok(true) where it lies outside the declared
-    /// range of an input (set, with a warning).
+    /// May `x` be written to `vr` (access `a`), ranges aside?
     #[inline(always)]
-    fn check_set(&self, function: &str, required: Access, a: Access, vr: ValueReference, ty: Type, x: f64) -> Result<bool, Status> {
+    fn check_set(&self, function: &str, required: Access, a: Access, vr: ValueReference, ty: Type, x: f64) -> Result<(), Status> {
         if !(a.meets(required) && (x.is_finite() || !ty.is_float())) {
             return Err(self.refuse_set(function, vr, ty, x));
         }
-        if a.ranged() { self.check_range(function, vr, x) } else { Ok(false) }
+        Ok(())
+    }
+
+    /// The declared ranges of a set whose values passed `check_set`: Ok(true) where an input
+    /// lies outside (set, with a warning), Err where a parameter or state would.
+    #[cold]
+    #[inline(never)]
+    fn check_ranges<T: Copy>(&self, function: &str, vrs: &[ValueReference], values: &[T], conv: &impl Fn(T) -> f64) -> Result<bool, Status> {
+        let mut outside = false;
+        let mut given = values.iter();
+        for &vr in vrs {
+            let ranged = self.access_of(vr).ranged();
+            for &value in given.by_ref().take(Self::elements(vr)) {
+                if ranged {
+                    outside |= self.check_range(function, vr, conv(value))?;
+                }
+            }
+        }
+        Ok(outside)
     }
 
     /// The first pass of every get: each reference of type `ty`, its class computed if out

@@ -631,6 +631,11 @@ impl Access {
         self.0 & other.0 != 0
     }
 
+    /// The bits of both.
+    pub fn with(self, other: Access) -> Access {
+        Access(self.0 | other.0)
+    }
+
     /// These bits without those of `other`.
     pub fn without(self, other: Access) -> Access {
         Access(self.0 & !other.0)
