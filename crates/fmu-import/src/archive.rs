@@ -285,7 +285,7 @@ fn extract_for_this_platform(archive: &mut zip::ZipArchive<std::fs::File>, dir: 
     for i in 0..archive.len() {
         let mut entry = archive.by_index(i).map_err(|e| e.to_string())?;
         let Some(name) = entry.enclosed_name() else {
-            return Err(format!("entry {:?} would be written outside the FMU's directory", entry.name()));
+            return Err(format!("entry {} would be written outside the FMU's directory", String::from_utf8_lossy(entry.name_raw())));
         };
         let mut parts = name.components();
         if parts.next().is_some_and(|c| c.as_os_str() == "binaries") && parts.next().is_some_and(|c| c.as_os_str() != PLATFORM.0 && c.as_os_str() != PLATFORM_TUPLE) {
@@ -317,4 +317,22 @@ pub fn file_uri(path: &Path) -> String {
         }
     }
     uri
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    #[test]
+    fn an_entry_outside_the_directory_is_refused_by_its_name() {
+        let dir = create_private_dir("fmu-import-test").unwrap();
+        let path = dir.0.join("evil.fmu");
+        let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+        zip.start_file("../../x", zip::write::SimpleFileOptions::default()).unwrap();
+        zip.write_all(b"x").unwrap();
+        zip.finish().unwrap();
+        let err = AnyFmu::open(&path, "fmu-import-test").err().expect("refused").to_string();
+        assert!(err.ends_with("entry ../../x would be written outside the FMU's directory"), "{err}");
+    }
 }
