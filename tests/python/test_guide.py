@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import shutil
 import subprocess
 
 from fmpy import simulate_fmu
@@ -37,6 +38,9 @@ def test_the_guide_makes_fmus_that_fmpy_simulates(tmp_path):
         f.write(toml.replace("AERO", REPO) + "\n[workspace]\n")
     with open(os.path.join(crate, "src", "lib.rs"), "w") as f:
         f.write(model)
+    # The workspace's lock file, so that the crate builds with the dependency versions the
+    # workspace is tested with (cargo keeps those it needs and drops the rest).
+    shutil.copy(os.path.join(REPO, "Cargo.lock"), os.path.join(crate, "Cargo.lock"))
     os.makedirs(os.path.join(crate, "examples"))
     with open(os.path.join(crate, "examples", "package.rs"), "w") as f:
         f.write(package)
