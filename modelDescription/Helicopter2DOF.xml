@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{4679e874-c3f9-be41-e903-4a2cce70ddad}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Helicopter2DOF" guid="{6cb1e93e-60ba-e190-8af3-42f7623a0a7e}" description="Quanser Aero 2-DOF helicopter: nonlinear pitch/yaw dynamics, eqs. (1)-(7)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="Helicopter2DOF" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -178,7 +178,7 @@
     <ScalarVariable name="thrust_reference_voltage" valueReference="39" description="Voltage at which the nonlinear thrust map equals the linear one, g(+-V_ref) = +-V_ref: the K gains of eqs. (6)-(7) are read as secant gains there. Default 18 V, the motors' nominal voltage (Quanser Aero 2 manual, Table 2)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" min="0.0" start="18.0"/>
     </ScalarVariable>
-    <ScalarVariable name="coulomb_pitch" valueReference="40" description="Coulomb friction of the pitch axis as an angular acceleration F_cp: dx3/dt gets -F_cp tanh(x3/coulomb_smoothing_velocity); 0 = off. No figure is published for the Aero: a study parameter (issue 10 measured 0.5)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="coulomb_pitch" valueReference="40" description="Coulomb friction of the pitch axis as an angular acceleration F_cp: dx3/dt gets -F_cp tanh(x3/coulomb_smoothing_velocity); 0 = off. No figure is published for the Aero: a study parameter (build/calibrate.sh fits it to the l = 0 hardware row of Table I)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="coulomb_yaw" valueReference="41" description="Coulomb friction of the yaw axis as an angular acceleration F_cy: dx4/dt gets -F_cy tanh(x4/coulomb_smoothing_velocity); 0 = off" causality="parameter" variability="fixed" initial="exact">

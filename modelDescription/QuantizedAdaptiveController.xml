@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QuantizedAdaptiveController" guid="{e216c8f8-06b0-f8cd-e9dd-a3ad1ded3745}" description="Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
+<fmiModelDescription fmiVersion="2.0" modelName="QuantizedAdaptiveController" guid="{f63defc8-b1b9-f976-bcb4-c4917fc2d67f}" description="Adaptive backstepping controller of the 2-DOF helicopter with uniformly quantized inputs, eqs. (8)-(27)" version="0.1.0" generationTool="fmu-core 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="2">
   <ModelExchange modelIdentifier="QuantizedAdaptiveController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="QuantizedAdaptiveController" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -337,7 +337,7 @@
     <ScalarVariable name="quantizer_hysteresis" valueReference="95" description="Model Exchange, continuous mode only (beyond the paper): q(u) changes only once u is this far past a cell boundary, which bounds the switching rate when the loop slides along a boundary" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" min="0.0" start="0.01"/>
     </ScalarVariable>
-    <ScalarVariable name="max_event_rate" valueReference="96" description="Model Exchange, continuous mode: quantizer switches faster than this on average over a block of 100 switches end the simulation with fmi2Discard (event storm guard)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="max_event_rate" valueReference="96" description="Model Exchange, continuous mode: quantizer switches faster than this on average over a block of 100 switches end the simulation with a Discard status (event storm guard)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1/s" min="0.0" start="100000.0"/>
     </ScalarVariable>
     <ScalarVariable name="der(theta1_hat_1)" valueReference="97" description="Proj{Gamma1 phi1 z3}, eq. (24)" causality="local" variability="continuous">

@@ -175,7 +175,7 @@ pub static VARIABLES: [Variable; N] = [
     Variable::parameter(HYSTERESIS, "quantizer_hysteresis", 0.01,
         "Model Exchange, continuous mode only (beyond the paper): q(u) changes only once u is this far past a cell boundary, which bounds the switching rate when the loop slides along a boundary").unit("V").min(0.0),
     Variable::parameter(MAX_EVENT_RATE, "max_event_rate", 1e5,
-        "Model Exchange, continuous mode: quantizer switches faster than this on average over a block of 100 switches end the simulation with fmi2Discard (event storm guard)").unit("1/s").min(0.0),
+        "Model Exchange, continuous mode: quantizer switches faster than this on average over a block of 100 switches end the simulation with a Discard status (event storm guard)").unit("1/s").min(0.0),
     Variable::derivative(DER[0], "der(theta1_hat_1)", HAT[0], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(INPUTS_AND_ESTIMATES).and_time(),
     Variable::derivative(DER[1], "der(theta1_hat_2)", HAT[1], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(INPUTS_AND_ESTIMATES).and_time(),
     Variable::derivative(DER[2], "der(theta1_hat_3)", HAT[2], "Proj{Gamma1 phi1 z3}, eq. (24)").depends_on(INPUTS_AND_ESTIMATES).and_time(),

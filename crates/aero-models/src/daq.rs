@@ -1,5 +1,5 @@
 //! `AeroDAQ`: the data acquisition between the plant and the controller, the sensing and
-//! actuation of a real Quanser Aero loop that the paper's simulation leaves out (issue 10 §1):
+//! actuation of a real Quanser Aero loop that the paper's simulation leaves out:
 //! encoder quantization of the angles, rates estimated from the encoder by a filtered backward
 //! difference, seeded Gaussian sensor noise, a transport delay of whole samples, and the
 //! amplifier's voltage limit. Every effect is off by default, and then every output is its

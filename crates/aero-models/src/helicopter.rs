@@ -1,12 +1,12 @@
 //! `Helicopter2DOF`: the Quanser Aero plant, eqs. (1)–(7) of the paper, and hardware-like
-//! effects beyond them (issue 10), each a parameter and all off by default: a first-order lag
+//! effects beyond them, each a parameter and all off by default: a first-order lag
 //! from each motor's voltage to its thrust voltage, a thrust-vs-voltage nonlinearity, and
 //! smoothed Coulomb friction on both axes.
 //!
 //! States x = [ϑ, ψ, ϑ̇, ψ̇] (eq. 1) and the two motors' thrust voltages are the outputs; inputs
-//! are the voltages that reach the motors (already quantized, eq. 36). Inside fmi2DoStep the
+//! are the voltages that reach the motors (already quantized, eq. 36). Inside a doStep the
 //! inputs are held and the ODE is integrated with classical RK4 in as many equal substeps as
-//! its error estimate asks for (`solver.rs`), landing exactly on t + h. With every effect off
+//! its error estimate asks for (`fmu_core::solver`), landing exactly on t + h. With every effect off
 //! (the defaults) a step integrates the four states of eq. (1) alone, with exactly the
 //! arithmetic of the ideal plant; with any effect on, all six.
 
@@ -150,7 +150,7 @@ pub static VARIABLES: [Variable; N] = [
         "Voltage at which the nonlinear thrust map equals the linear one, g(+-V_ref) = +-V_ref: the K gains of eqs. (6)-(7) are read as secant gains there. Default 18 V, the motors' nominal voltage (Quanser Aero 2 manual, Table 2)")
         .unit("V").min(0.0),
     Variable::parameter(COULOMB_PITCH, "coulomb_pitch", 0.0,
-        "Coulomb friction of the pitch axis as an angular acceleration F_cp: dx3/dt gets -F_cp tanh(x3/coulomb_smoothing_velocity); 0 = off. No figure is published for the Aero: a study parameter (issue 10 measured 0.5)")
+        "Coulomb friction of the pitch axis as an angular acceleration F_cp: dx3/dt gets -F_cp tanh(x3/coulomb_smoothing_velocity); 0 = off. No figure is published for the Aero: a study parameter (build/calibrate.sh fits it to the l = 0 hardware row of Table I)")
         .unit("rad/s2").min(0.0),
     Variable::parameter(COULOMB_YAW, "coulomb_yaw", 0.0,
         "Coulomb friction of the yaw axis as an angular acceleration F_cy: dx4/dt gets -F_cy tanh(x4/coulomb_smoothing_velocity); 0 = off")
@@ -187,7 +187,7 @@ pub struct Coefficients {
     pub effects: Effects,
 }
 
-/// Hardware-like effects beyond eqs. (1)–(7) (issue 10). Each is off at its default, and with
+/// Hardware-like effects beyond eqs. (1)–(7). Each is off at its default, and with
 /// all of them off the plant is the paper's.
 ///
 /// * Motor lag: the thrust of motor k follows its voltage u_k through dv_k/dt = (u_k − v_k)/T_k;
