@@ -26,13 +26,37 @@ fn every_fmi2_and_fmi3_function_is_exported_and_nothing_else_of_those_names() {
     }
 }
 
-/// The list of FMI 3.0 functions is the header's, where the header is at hand (fmpy ships it).
+/// The lists of functions are the standard's headers, as fmpy ships them: the test venv of
+/// build/setup-venv.sh is part of the test set-up, so a missing header is a failure, not a pass.
 #[test]
-fn the_fmi3_list_is_the_headers() {
-    let header = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/lib/python3.11/site-packages/fmpy/c-code/fmi3Functions.h");
-    let Ok(text) = std::fs::read_to_string(&header) else { return };
-    let declared: Vec<&str> = text.lines().filter(|l| l.starts_with("FMI3_Export")).filter_map(|l| l.trim_end_matches(';').split_whitespace().last()).collect();
-    assert_eq!(declared, common::fmi3::FUNCTIONS);
+fn the_function_lists_are_the_headers() {
+    let fmi2 = declared(&fmpy_header("fmi2Functions.h"), "FMI2_Export");
+    let mut listed2 = FUNCTIONS.to_vec();
+    listed2.sort_unstable();
+    assert_eq!(sorted(&fmi2), listed2, "fmi2Functions.h");
+    // In the header's order, which is the order of the standard's sections.
+    assert_eq!(declared(&fmpy_header("fmi3Functions.h"), "FMI3_Export"), common::fmi3::FUNCTIONS, "fmi3Functions.h");
+}
+
+/// A header of fmpy's c-code in the venv, whatever Python version made it.
+fn fmpy_header(name: &str) -> std::path::PathBuf {
+    let lib = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/lib");
+    let found = std::fs::read_dir(&lib).into_iter().flatten().flatten().map(|e| e.path().join("site-packages/fmpy/c-code").join(name)).find(|p| p.is_file());
+    found.unwrap_or_else(|| panic!("no {name} under {}/*/site-packages/fmpy/c-code: run build/setup-venv.sh", lib.display()))
+}
+
+/// The names the header declares with `export` (`FMI3_Export fmi3GetVersionTYPE fmi3GetVersion;`).
+fn declared(header: &std::path::Path, export: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(header).unwrap_or_else(|e| panic!("{}: {e}", header.display()));
+    let names: Vec<String> = text.lines().map(str::trim).filter(|l| l.starts_with(export)).filter_map(|l| l.trim_end_matches(';').split_whitespace().last()).map(str::to_owned).collect();
+    assert!(!names.is_empty(), "{} declares nothing with {export}", header.display());
+    names
+}
+
+fn sorted(names: &[String]) -> Vec<&str> {
+    let mut v: Vec<&str> = names.iter().map(String::as_str).collect();
+    v.sort_unstable();
+    v
 }
 
 /// The names in the dynamic symbol table of a shared library, by nm. Linux only: the DLL's
