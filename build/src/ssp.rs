@@ -6,8 +6,8 @@
 //! a `System` and the FMU files, and each SSD is the same for both versions, since the FMUs have the same model identifiers, file names and
 //! variables (an FMI 3.0 Float64 is an `ssc:Real` connector, a Boolean an `ssc:Boolean`).
 //!
-//! The archive holds `SystemStructure.ssd` and both FMUs under `resources/`. The system has two
-//! components, `plant` (Helicopter2DOF) and `controller` (QuantizedAdaptiveController); every
+//! Each archive holds `SystemStructure.ssd` and its FMUs under `resources/`. `HelicopterLoop` has
+//! two components, `plant` (Helicopter2DOF) and `controller` (QuantizedAdaptiveController); every
 //! output of one component is connected to the input of the same name of the other, which gives
 //! x = (pitch, yaw, pitch_rate, yaw_rate) plant → controller and q(u) = (u1, u2) controller →
 //! plant. Connectors (inputs, outputs and the bound parameters) and connections come from the
@@ -203,9 +203,7 @@ mod tests {
     }
 
     /// The 2-FMU loop's SSD, byte for byte, so that any change to it is deliberate: the
-    /// importers' tests and any user's tooling rely on it. Pinned when the DAQ loop was added,
-    /// then again when the plant's motor_voltage_1/2 outputs (issue 10) became two more,
-    /// unconnected, connectors.
+    /// importers' tests and any user's tooling rely on it.
     #[test]
     fn the_two_fmu_ssd_is_unchanged() {
         let ssd = system_structure(&helicopter_loop()).unwrap();

@@ -14,10 +14,8 @@ use crate::handle::Tagged;
 use crate::instance::{Interface, Since, State, TimeFloor, Version};
 
 const MAGIC: &[u8; 8] = b"AEROFMUS";
-/// 2: the plant's integrator no longer carries a step size. 3: the FMI version that saved it.
-/// 4: the earliest time fmi2SetTime / fmi3SetTime may set (`TimeFloor`). 5: the next time
-/// event of Co-Simulation from Model Exchange and the model's request to terminate. 6: the
-/// String and Binary values.
+/// Raised with every change of the layout, so that a state written by another build is refused
+/// with that reason instead of being misread.
 const VERSION: u32 = 6;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -123,7 +121,7 @@ impl Snapshot {
         }
         let mut r = Reader(body);
         if r.take(8)? != MAGIC {
-            return Err("not an FMU state of aero-fmu (bad magic)".into());
+            return Err("not an FMU state of fmu-core (bad magic)".into());
         }
         let version = r.u32()?;
         if version != VERSION {

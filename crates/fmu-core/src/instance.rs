@@ -614,7 +614,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Why fmi2Set* refuses `vr` = `x`: unknown, of another type, not settable now, not finite.
+    /// Why fmi2Set* / fmi3Set* refuses `vr` = `x`: unknown, of another type, not settable now, not finite.
     #[cold]
     fn refuse_set(&self, function: &str, vr: ValueReference, ty: Type, x: f64) -> Status {
         let access = self.access_of(vr);
@@ -630,7 +630,8 @@ impl<M: Model> Instance<M> {
         self.fail(function, Status::Error, &message)
     }
 
-    /// The experiment's tolerance, start and stop time (fmi2SetupExperiment).
+    /// The experiment's tolerance, start and stop time (fmi2SetupExperiment,
+    /// fmi3EnterInitializationMode).
     pub fn setup_experiment(&mut self, function: &str, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Outcome {
         // The tolerance is only a hint (the plant has its own `solver_tolerance`), but a defined
         // one that no solver could use is the importer's error, not something to pass over.
@@ -805,7 +806,7 @@ impl<M: Model> Instance<M> {
         Ok(Status::Ok)
     }
 
-    /// fmi2GetFMUstate: fill `into` (a snapshot handed back by the importer) or a new one.
+    /// fmi2GetFMUstate, fmi3GetFMUState: fill `into` (a snapshot handed back by the importer) or a new one.
     pub fn save_state(&mut self, into: Option<&mut Snapshot>) -> Result<Option<Box<Snapshot>>, Status> {
         // Everything computed, so that the snapshot's values are complete and consistent.
         self.refresh_derivatives();
@@ -834,8 +835,8 @@ impl<M: Model> Instance<M> {
         Ok(fresh)
     }
 
-    /// fmi2SetFMUstate and the second half of fmi2DeSerializeFMUstate: checked before anything
-    /// is changed.
+    /// fmi2SetFMUstate, fmi3SetFMUState: checked (`check_state`, which deserialization runs as
+    /// well) before anything is changed.
     pub fn restore_state(&mut self, function: &str, snap: &Snapshot) -> Outcome {
         self.check_state(function, snap)?;
         self.model.values_mut().copy_from_slice(&snap.values);

@@ -59,8 +59,9 @@ impl Logger {
         l
     }
 
-    /// `loggingOn` of fmi2Instantiate / fmi2SetDebugLogging without categories: debug messages
-    /// follow the flag; messages about failures stay on unless a category names them off.
+    /// `loggingOn` of fmi2Instantiate / fmi3Instantiate* and of fmi2SetDebugLogging /
+    /// fmi3SetDebugLogging without categories: debug messages follow the flag; messages about
+    /// failures stay on unless a category names them off.
     pub fn set_all(&mut self, on: bool) {
         self.enabled = [true; CATEGORIES.len()];
         self.enabled[0] = on;

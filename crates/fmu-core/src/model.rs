@@ -3,7 +3,7 @@
 
 use crate::variables::{Unit, ValueReference, Variable};
 
-/// Why a step could not be completed. The instance turns it into fmi2Discard and keeps the
+/// Why a step could not be completed. The instance turns it into fmi2Discard / fmi3Discard and keeps the
 /// values of the last good communication point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepFailure(pub String);
@@ -26,7 +26,8 @@ pub struct ModelInfo {
     pub derivatives: &'static [ValueReference],
     /// The number of event indicators `Model::event_indicators` computes.
     pub event_indicators: usize,
-    /// The model implements `Model::partial` (fmi2GetDirectionalDerivative).
+    /// The model implements `Model::partial` (fmi2GetDirectionalDerivative, fmi3GetDirectionalDerivative
+    /// and fmi3GetAdjointDerivative).
     pub directional_derivatives: bool,
     /// The clock of a sampled-data model, if it has one.
     pub clock: Option<SampleClock>,
@@ -292,7 +293,7 @@ pub trait Model: Sized + Send + 'static {
         Err(StepFailure(format!("{} has no Co-Simulation step of its own: its ModelInfo declares CoSimulation::Own", Self::INFO.model_identifier)))
     }
 
-    /// Append the state that is not in the value array (fmi2GetFMUstate).
+    /// Append the state that is not in the value array (fmi2GetFMUstate, fmi3GetFMUState).
     fn save_hidden(&self, _out: &mut Vec<f64>) {}
 
     /// Would `hidden`, as made by `save_hidden`, be accepted?

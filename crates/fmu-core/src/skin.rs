@@ -59,7 +59,7 @@ pub fn refused() -> c_int {
     code(Status::Error)
 }
 
-/// Run `f` on the instance, with panics caught. A NULL or foreign component gives fmi2Error
+/// Run `f` on the instance, with panics caught. A NULL or foreign component gives the Error status
 /// (there is no logger to tell).
 pub fn with<M: Model>(inst: Option<&mut Instance<M>>, function: &'static str, f: impl FnOnce(&mut Instance<M>) -> c_int) -> c_int {
     let Some(inst) = inst else { return code(Status::Error) };

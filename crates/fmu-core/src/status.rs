@@ -1,4 +1,5 @@
-//! `fmi2Status` and the other enumerations that cross the C boundary as plain ints.
+//! The status codes of both FMI versions and FMI 2.0's other enumerations that cross the C
+//! boundary as plain ints.
 
 use std::ffi::c_int;
 

@@ -657,7 +657,7 @@ impl Access {
     }
 }
 
-/// The phases that differ in what fmi2Set* may write.
+/// The phases that differ in what fmi2Set* / fmi3Set* may write.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SetPhase {
     /// After instantiation, before initialization mode.

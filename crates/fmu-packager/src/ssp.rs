@@ -26,9 +26,9 @@ pub const OMS_NAMESPACE: &str = "https://raw.githubusercontent.com/OpenModelica/
 pub const OMS_ANNOTATION_TYPE: &str = "org.openmodelica";
 /// OMSimulator's master algorithm for a weakly coupled system with a fixed step.
 pub const OMS_MASTER: &str = "oms-ma";
-/// OMSimulator's own default tolerances. It hands the relative one to fmi2SetupExperiment,
-/// whose tolerance both FMUs ignore (the plant integrates to its parameter `solver_tolerance`),
-/// so they do not change the results.
+/// OMSimulator's own default tolerances. It hands the relative one to fmi2SetupExperiment, a
+/// hint that every aero model ignores (the plant integrates to its parameter
+/// `solver_tolerance`), so there they do not change the results.
 pub const OMS_TOLERANCE: f64 = 1e-4;
 
 /// A component of a system: its name, its model, the parameters bound to it.
