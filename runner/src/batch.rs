@@ -1,5 +1,5 @@
 //! Batch mode: the FMUs loaded once, many runs of the paper's loop read from a file or stdin,
-//! and per run not a time series but the metrics a study needs (issue 10 §2).
+//! and per run not a time series but the metrics a study needs.
 //!
 //! A run is one line `ID L [NAME=VALUE ...]` (whitespace-separated; blank lines and lines that
 //! start with `#` are skipped): a run id without whitespace, the quantization interval

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 pub const PLANT_FILE: &str = "Helicopter2DOF.fmu";
 pub const CONTROLLER_FILE: &str = "QuantizedAdaptiveController.fmu";
-/// The optional data-acquisition FMU between plant and controller (issue 10 §1), used with
+/// The optional data-acquisition FMU between plant and controller, used with
 /// [`Options::daq`].
 pub const DAQ_FILE: &str = "AeroDAQ.fmu";
 /// The DAQ's outputs towards the controller: the measured x (its inputs are [`STATES`]).

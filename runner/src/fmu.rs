@@ -17,8 +17,8 @@ use std::sync::Mutex;
 
 pub use fmu_import::archive::{ModelDescription, Type, Variable};
 
-// The FMUs ship only linux64 binaries, and the logger below relies on the x86-64 System V
-// calling convention.
+// The runner loads the FMUs' binaries/linux64 libraries (the win64 ones beside them are for
+// Windows importers), and the logger below relies on the x86-64 System V calling convention.
 #[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
 compile_error!("aero-fmu-run loads binaries/linux64 FMUs and needs the x86-64 System V ABI");
 

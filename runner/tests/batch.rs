@@ -1,8 +1,8 @@
 //! Batch mode (`--batch`) and the 3-FMU loop (`--daq`) on the packaged FMUs. The metrics are
 //! checked against the CSV mode's full time series of the same run (every step recorded), the
 //! 3-FMU loop against a stand-in AeroDAQ (tests/daq_stub: C, compiled here) that passes every
-//! value through, so it must give the 2-FMU loop's bits. The real AeroDAQ.fmu is built
-//! elsewhere: only the exchange is tested here, not its effects.
+//! value through, so it must give the 2-FMU loop's bits. Only the exchange is tested here; the
+//! real AeroDAQ's effects are tested with the model (tests/daq.rs).
 
 mod common;
 

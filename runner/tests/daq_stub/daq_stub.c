@@ -1,12 +1,14 @@
-/* A stand-in AeroDAQ for the runner's 3-FMU loop tests (the real one is built elsewhere): an FMI
- * 2.0 Co-Simulation FMU with the interface the runner expects of AeroDAQ.fmu, inputs pitch, yaw,
- * pitch_rate, yaw_rate, u1_cmd, u2_cmd and outputs pitch_meas, yaw_meas, pitch_rate_meas,
- * yaw_rate_meas, u1, u2 (direct feedthrough). With the default parameters it passes every value
- * through unchanged, so the 3-FMU loop must give the 2-FMU loop's bits:
+/* A stand-in AeroDAQ for the runner's 3-FMU loop tests: an FMI 2.0 Co-Simulation FMU with the
+ * interface the runner uses of the real AeroDAQ.fmu (crates/aero-models/src/daq.rs), inputs
+ * pitch, yaw, pitch_rate, yaw_rate, u1_cmd, u2_cmd and outputs pitch_meas, yaw_meas,
+ * pitch_rate_meas, yaw_rate_meas, u1, u2 (direct feedthrough), and parameters of its own that
+ * the real one lacks: each direction of the exchange can be changed alone, and a step can be
+ * made to fail at a chosen time. With the default parameters it passes every value through
+ * unchanged, so the 3-FMU loop must give the 2-FMU loop's bits:
  *   gain     (1)   u_i = gain * u_i_cmd
  *   offset   (0)   pitch_meas = pitch + offset (added only when non-zero: -0 + 0 would be +0)
  *   fail_at  (-1)  fmi2DoStep returns fmi2Discard from t >= fail_at when fail_at >= 0
- * Only what the runner calls is implemented. Compiled by runner/tests/runner.rs. */
+ * Only what the runner calls is implemented. Compiled by runner/tests/batch.rs. */
 #include <stdlib.h>
 #include <string.h>
 
