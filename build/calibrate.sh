@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 10 §3: fit Coulomb friction and a thrust-gain scale of the true plant to the l = 0
+# Fit Coulomb friction and a thrust-gain scale of the true plant to the l = 0
 # hardware row of Table I, predict the other rows, draw the Fig. 9 analogue (results/calibration;
 # README "The paper's hardware"). Sets up the venv and builds the FMUs and aero-fmu-run first.
 set -euo pipefail

@@ -1,4 +1,4 @@
-"""Issue 10 §3: calibrate one documented set of hardware-like effects on the l = 0 hardware row
+"""Calibrate one documented set of hardware-like effects on the l = 0 hardware row
 of Table I only, then predict the l = 0.1 ... 1.5 rows without touching it.
 
 The set has two parameters for the row's two numbers:

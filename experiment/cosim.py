@@ -1,4 +1,4 @@
-"""A small fixed-step FMI 2.0 Co-Simulation master for the paper's closed loop.
+"""A small fixed-step Co-Simulation master (FMI 2.0 or 3.0) for the paper's closed loop.
 
 Two FMUs are coupled: the plant `Helicopter2DOF` (eqs. 3-7) and the controller
 `QuantizedAdaptiveController` (eqs. 8-27, metrics 45-47). At every communication point

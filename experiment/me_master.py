@@ -1,12 +1,14 @@
 """A Model Exchange master for the paper's closed loop: plant + controller, one ODE.
 
-Both FMUs are instantiated as FMI 2.0 Model Exchange models (fmpy's low-level FMU2Model) and
-their continuous states are stacked into one vector, [plant (6: eq. 1's four and the two motor
-lags'), controller (11)], which a real ODE solver integrates: scipy's explicit Runge-Kutta
-pairs with error control and dense output, RK45 (Dormand-Prince 5(4)) where the steps are short
-anyway, DOP853 (8(5,3)) otherwise. The master, not the solver, owns the events:
+Both FMUs are instantiated as Model Exchange models (fmpy's low-level FMU2Model, or FMU3Model
+for the FMI 3.0 FMUs: experiment/coupling.py's Instance) and their continuous states are
+stacked into one vector, [plant (6: eq. 1's four and the two motor lags'), controller (11)],
+which a real ODE solver integrates: scipy's explicit Runge-Kutta pairs with error control and
+dense output, RK45 (Dormand-Prince 5(4)) where the steps are short anyway, DOP853 (8(5,3))
+otherwise. The master, not the solver, owns the events:
 
-* time events: the earliest nextEventTime announced by fmi2NewDiscreteStates (the controller's
+* time events: the earliest nextEventTime announced by fmi2NewDiscreteStates (in FMI 3.0
+  fmi3UpdateDiscreteStates, which coupling.Instance calls under the same name; the controller's
   samples in its sampled mode); the solver is stopped exactly there (t_bound) and restarted
   after the event;
 * state events: after every accepted step the event indicators are evaluated; if one changed
