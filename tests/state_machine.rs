@@ -241,13 +241,16 @@ fn every_function_in_every_state_of_both_interfaces_and_both_models() {
 #[test]
 fn free_instance_works_in_every_state_and_null_is_ignored() {
     let fmi = Fmi::load();
+    let mut env = 9000;
     for m in subjects() {
         for (interface, states) in [(CS, CS_STATES), (ME, ME_STATES)] {
             for s in states {
-                let c = instance_in(&fmi, &m, interface, s, 0);
-                unsafe { (fmi.free_instance)(c) };
+                env += 1;
+                let c = instance_in(&fmi, &m, interface, s, env);
+                unsafe { assert_eq!((fmi.set_debug_logging)(c, 1, 0, std::ptr::null()), OK) };
+                assert_freed(fmi.lib, env, &format!("{} in {s:?}", m.id), || unsafe { (fmi.free_instance)(c) });
             }
         }
     }
-    unsafe { (fmi.free_instance)(std::ptr::null_mut()) };
+    assert_no_panic(fmi.lib, "fmi2FreeInstance(NULL)", || unsafe { (fmi.free_instance)(std::ptr::null_mut()) });
 }

@@ -168,6 +168,25 @@ impl Fmi {
     }
 }
 
+/// `free`, an fmi2FreeInstance or fmi3FreeInstance of an instance with environment `env` and
+/// logging on, took its freeing path in the library: it said so and caught no panic. A free
+/// returns nothing and swallows panics, so a free that did nothing would otherwise pass; that
+/// the memory went back is for valgrind's leak check (build/valgrind.sh) and the resident-set
+/// test of tests/robustness.rs to see.
+pub fn assert_freed(lib: Library, env: usize, what: &str, free: impl FnOnce()) {
+    assert_no_panic(lib, what, free);
+    let said = messages(env);
+    assert!(said.iter().any(|m| m.0 == OK && m.2 == "instance freed"), "{what}: the instance was not freed: {said:?}");
+}
+
+/// `f` caught no panic inside the library (its debug builds' count, `fmu_core_caught_panics`).
+pub fn assert_no_panic(lib: Library, what: &str, f: impl FnOnce()) {
+    let caught_panics: extern "C" fn() -> u64 = unsafe { lib.get("fmu_core_caught_panics") };
+    let before = caught_panics();
+    f();
+    assert_eq!(caught_panics(), before, "{what}: a panic was caught in the library");
+}
+
 /// Messages logged for environment `env` so far.
 pub fn messages(env: usize) -> Vec<(c_int, String, String)> {
     LOG.lock().unwrap().iter().filter(|m| m.0 == env).map(|m| (m.1, m.2.clone(), m.3.clone())).collect()
