@@ -254,15 +254,18 @@ fn every_fmi3_function_in_every_state_of_both_interfaces_and_both_models() {
 #[test]
 fn free_instance_works_in_every_state_and_null_is_ignored() {
     let fmi3 = Fmi3::load();
+    let mut env = 9000;
     for m in subjects() {
         for (me, events, states) in [(false, false, &CS_STATES[..]), (false, true, &CS_EVENT_STATES[..]), (true, false, &ME_STATES[..])] {
             for &s in states {
-                let c = instance_in(&fmi3, &m, me, events, s, 0);
-                unsafe { (fmi3.free_instance)(c) };
+                env += 1;
+                let c = instance_in(&fmi3, &m, me, events, s, env);
+                unsafe { assert_eq!((fmi3.set_debug_logging)(c, true, 0, std::ptr::null()), OK) };
+                assert_freed(fmi3.lib, env, &format!("{} in {s:?}", m.id), || unsafe { (fmi3.free_instance)(c) });
             }
         }
     }
-    unsafe { (fmi3.free_instance)(std::ptr::null_mut()) };
+    assert_no_panic(fmi3.lib, "fmi3FreeInstance(NULL)", || unsafe { (fmi3.free_instance)(std::ptr::null_mut()) });
 }
 
 /// Scheduled Execution is not declared: NULL, with the reason logged; required intermediate
