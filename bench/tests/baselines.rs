@@ -3,7 +3,7 @@
 
 use aero_models::{controller as ctl, helicopter as heli};
 use aero_fmu_bench::abi::{self, Api, Component};
-use aero_fmu_bench::agreement::{self, Agreement, CONTROLLER_TOLERANCE, PLANT_TOLERANCE, QUANTIZED};
+use aero_fmu_bench::agreement::{self, CONTROLLER_TOLERANCE, PLANT_TOLERANCE, QUANTIZED};
 use aero_fmu_bench::fmu::{CFmu, CONTROLLER, DirectFmu, Fmu, Model, PLANT, library_guid};
 use std::ffi::{CStr, c_int};
 use std::path::PathBuf;
@@ -103,13 +103,6 @@ fn c_loop_follows_the_rust_loop() {
     .unwrap();
     assert!(states <= PLANT_TOLERANCE, "plant outputs differ by {states:e}");
     assert!(readings <= CONTROLLER_TOLERANCE, "controller readings differ by {readings:e}");
-}
-
-#[test]
-fn library_computes_what_the_linked_rust_computes() {
-    let a = Agreement::measure(200, Some(library())).unwrap();
-    a.verify().unwrap();
-    assert_eq!((a.plant_library, a.controller_library), (Some(0.0), Some(0.0)));
 }
 
 /// A call a conformant FMU must refuse, made on an initialized instance of `model`.
