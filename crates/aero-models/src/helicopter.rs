@@ -835,11 +835,10 @@ mod tests {
     /// 6 + 3 cos 0.3t V, held per step) at 1 and 10 ms, and at 100 ms, where the solver takes
     /// substeps; the paper's plant, and the plant with every effect on.
     #[test]
+    #[cfg_attr(not(avx_where_built), ignore = "built on a processor without AVX: the baseline step is the only one there")]
     fn the_avx_step_has_the_baseline_bits() {
-        if !crate::cpu::avx() {
-            eprintln!("this processor has no AVX: the baseline step is the only one here");
-            return;
-        }
+        // Built with AVX, run without: what the test checks does not exist here.
+        assert!(crate::cpu::avx(), "this processor has no AVX, the one that built the test had: run it where it was built");
         let effects = [(MOTOR_TIME_CONSTANT[0], 0.02), (MOTOR_TIME_CONSTANT[1], 0.03), (THRUST_NONLINEARITY, 0.3), (COULOMB_PITCH, 0.5), (COULOMB_YAW, 0.2)];
         for (h, with_effects) in [1e-3f64, 1e-2, 1e-1].into_iter().flat_map(|h| [(h, false), (h, true)]) {
             let mut plants = [true, false].map(|avx| {
