@@ -40,24 +40,38 @@ def csv_name(level: float) -> str:
 
 
 class Progress:
-    """Per-run percentage on stderr: one redrawn line on a terminal, else a line per 10 %."""
+    """The sweep's progress bar on stderr (tqdm): the completed fractions of all runs summed, so
+    that runs in parallel workers advance it together, with the elapsed time and the ETA; above
+    it a line as each run finishes. `run_sweep` calls it in this process with what the workers
+    report. Off a terminal the bar is redrawn every 10 s, so that a log gets a few lines."""
 
     def __init__(self, levels, stream=sys.stderr):
-        self.done = {float(a): 0 for a in levels}
+        from tqdm import tqdm
+        self.fraction = {float(a): 0.0 for a in levels}
         self.stream = stream
-        self.tty = stream.isatty()
+        self.bar = tqdm(total=len(self.fraction), desc="sweep", file=stream, dynamic_ncols=True,
+                        mininterval=0.1 if stream.isatty() else 10.0, smoothing=0.0,
+                        postfix=self._done(), bar_format="{desc}: {percentage:3.0f}%|{bar}| "
+                                                         "[{elapsed}<{remaining}{postfix}]")
+
+    def _done(self) -> str:
+        return f"{sum(f >= 1.0 for f in self.fraction.values())}/{len(self.fraction)} runs done"
 
     def __call__(self, level: float, fraction: float):
-        pct = int(fraction * 100)
-        old, self.done[level] = self.done[level], pct
-        if self.tty:
-            line = "  ".join(f"l={a:g}: {p:3d}%" for a, p in self.done.items())
-            self.stream.write("\r" + line)
-            if all(p == 100 for p in self.done.values()):
-                self.stream.write("\n")
-        elif pct // 10 > old // 10:
-            self.stream.write(f"l={level:g}: {pct}%\n")
-        self.stream.flush()
+        old, self.fraction[level] = self.fraction[level], fraction
+        # Summed afresh, not by increments, whose rounding would leave the end short of 100 %.
+        self.bar.n = sum(self.fraction.values())
+        if fraction >= 1.0 > old:
+            # The workers' reports are read every 0.2 s (run_sweep): the time is the sweep's
+            # when this process learnt of the end, not the run's own duration.
+            elapsed = self.bar.format_interval(self.bar.format_dict["elapsed"])
+            self.bar.set_postfix_str(self._done(), refresh=False)
+            self.bar.write(f"l={level:g}: 100% at {elapsed}", file=self.stream)
+        else:
+            self.bar.update(0)
+
+    def close(self):
+        self.bar.close()
 
 
 def table_rows(results: dict) -> list[dict]:
@@ -199,9 +213,13 @@ def main(argv=None) -> int:
     print(f"sweep l = {', '.join(f'{x:g}' for x in levels)}: {a.stop_time:g} s at "
           f"h = {a.step:g} s, FMI {a.fmi}.0, {a.workers} worker(s)", file=sys.stderr)
     t0 = time.perf_counter()
-    results = cosim.run_sweep(plant_path, ctrl_path, levels, workers=a.workers,
-                              progress=Progress(levels), stop_time=a.stop_time, step=a.step,
-                              outputs=OUTPUTS, record_every=a.record_every)
+    progress = Progress(levels)
+    try:
+        results = cosim.run_sweep(plant_path, ctrl_path, levels, workers=a.workers,
+                                  progress=progress, stop_time=a.stop_time, step=a.step,
+                                  outputs=OUTPUTS, record_every=a.record_every)
+    finally:
+        progress.close()
     elapsed = time.perf_counter() - t0
 
     written = []

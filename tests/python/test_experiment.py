@@ -43,7 +43,9 @@ def test_main_job_writes_everything(fmu_dir, tmp_path):
                            "--stop-time", f"{STOP:g}", "--out", str(out), "--fmu-dir", fmu_dir],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    assert "l=1.5: 100%" in proc.stderr                     # per-run progress
+    # the sweep's progress bar (tqdm) and a line per finished run
+    assert "sweep: 100%" in proc.stderr and "5/5 runs done]" in proc.stderr, proc.stderr
+    assert all(f"l={level}: 100% at " in proc.stderr for level in LEVELS), proc.stderr
     assert str(out / "table_I.md") in proc.stdout           # says where it wrote
 
     for level in LEVELS:
