@@ -94,15 +94,17 @@ def test_quantizer_levels(sweep):
         assert len(np.unique(q)) > 3
 
 
-def test_mu_output_regression_guard(sweep):
-    """Regression guard, not evidence: the output mu is compared with reference_loop.mu_bound,
-    the same reading of eq. (45) (README) written a second time, so a wrong reading would pass
-    both. What the paper claims about mu is checked in test_theorem_2_ultimate_bound."""
-    r = sweep[1.0]
-    mu = r["mu"]
-    assert np.ptp(mu) == 0.0                      # beta = beta_hat(0): a constant
-    assert mu[0] == pytest.approx(reference_loop.mu_bound(reference_loop.Scenario(l=(1, 1))),
-                                  rel=1e-12)
+def test_mu_is_constant_and_proportional_to_the_interval(sweep):
+    """The output mu of eq. (45) with beta = beta_hat(0): a constant of each run, 0 without
+    quantization and proportional to l (delta = l/2 by eq. (40) with u_k0 = 0), whichever way
+    |beta_i| delta is read. Whether the FMU's number is the bound is
+    test_theorem_2_ultimate_bound's question, answered from the states, not from a second
+    transcription of the formula."""
+    mu = {l: sweep[l]["mu"] for l in LEVELS}
+    assert all(np.ptp(m) == 0.0 for m in mu.values())
+    assert mu[0.0][0] == 0.0
+    per_level = [mu[l][0] / l for l in LEVELS if l > 0]
+    assert max(per_level) == pytest.approx(min(per_level), rel=1e-12), per_level
 
 
 def z_norm_from_states(r) -> np.ndarray:
@@ -122,9 +124,12 @@ def test_theorem_2_ultimate_bound(sweep, level):
     """Theorem 2: ||z|| converges to the set ||z|| <= mu (45), i.e. from some T on it stays
     inside. Measured T: 5.03 s (l = 0.1), 3.98 s, 2.82 s, 0.56 s (l = 1.5); asked: T <= 10 s,
     so the bound holds over the last 40 s at every communication point. For l = 1, Fig. 8: the
-    norm enters the bound, leaves it for a short period, then remains within it."""
+    norm enters the bound, leaves it for a short period, then remains within it.
+    The bound is the FMU's own output mu, so that its reading of eq. (45) is held against the
+    loop: after 10 s ||z|| reaches at most 0.63 mu, and at l = 1 it leaves the bound by up to
+    1.2 mu, so a mu below 0.63 or above 1.2 times the right one fails here."""
     r = sweep[level]
-    mu = paper.mu(level)
+    mu = r["mu"][0]
     outside = z_norm_from_states(r) > mu
     t_last_out = r["time"][outside].max()
     assert t_last_out <= 10.0, f"||z|| > mu = {mu:.4g} at t = {t_last_out} s"
