@@ -166,6 +166,12 @@ _P_CLOCK3 = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)      # fmi3
 _P_INTERVAL3 = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p, c_void_p)
 
 
+# The fmi3 function that stands behind each FMI 2.0 call of Instance, where the name differs.
+_FMI3_NAMES = {"GetReal": "GetFloat64", "SetReal": "SetFloat64",
+               "GetDerivatives": "GetContinuousStateDerivatives",
+               "NewDiscreteStates": "UpdateDiscreteStates"}
+
+
 class Instance:
     """One instantiated FMU, of either interface; `model` is fmpy's FMU2Slave / FMU2Model, or
     for an FMI 3.0 FMU its FMU3Slave (Co-Simulation without event mode: the plain loop).
@@ -464,14 +470,19 @@ class Instance:
         if status > WARNING:
             raise self.fail(what, status)
 
+    def fn(self, name: str) -> str:
+        """The function the call `name` (FMI 2.0's, without the prefix) makes in this FMU's
+        version, for messages: fn("GetReal") is fmi2GetReal or fmi3GetFloat64."""
+        return f"fmi3{_FMI3_NAMES.get(name, name)}" if self.fmi3 else f"fmi2{name}"
+
     def get(self, vrs: VRs, buf: Buffer):
-        self.check(self.get_real(self.c, vrs.addr, vrs.n, buf.addr), "fmi2GetReal")
+        self.check(self.get_real(self.c, vrs.addr, vrs.n, buf.addr), self.fn("GetReal"))
 
     def set(self, vrs: VRs, buf: Buffer):
-        self.check(self.set_real(self.c, vrs.addr, vrs.n, buf.addr), "fmi2SetReal")
+        self.check(self.set_real(self.c, vrs.addr, vrs.n, buf.addr), self.fn("SetReal"))
 
     def step(self, t: float, h: float):
-        self.check(self.do_step(self.c, t, h, 1), f"fmi2DoStep(t={t!r}, h={h!r})")
+        self.check(self.do_step(self.c, t, h, 1), f"{self.fn('DoStep')}(t={t!r}, h={h!r})")
 
 
 def slave(fmu, start_values: Mapping | None = None, instance_name: str | None = None) -> Instance:
@@ -529,19 +540,21 @@ class Exchange:
         x_in, u_in = ctrl.vrs(STATES), plant.vrs(VOLTAGES)
         self.x, self.u = Buffer(x_out.n), Buffer(u_out.n)
         self.x_values, self.u_values = self.x.np[:nx], self.u.np[:nu]
-        get_x = Call(plant, "fmi2GetReal(x)", plant.get_real, plant.c, x_out, nx, self.x)
-        get_x_rec = Call(plant, "fmi2GetReal(x and recorded)", plant.get_real, plant.c, x_out,
+        get_p, set_p = plant.fn("GetReal"), plant.fn("SetReal")
+        get_c, set_c = ctrl.fn("GetReal"), ctrl.fn("SetReal")
+        get_x = Call(plant, f"{get_p}(x)", plant.get_real, plant.c, x_out, nx, self.x)
+        get_x_rec = Call(plant, f"{get_p}(x and recorded)", plant.get_real, plant.c, x_out,
                          x_out.n, self.x)
-        set_x = Call(ctrl, "fmi2SetReal(x)", ctrl.set_real, ctrl.c, x_in, nx, self.x)
-        get_u = Call(ctrl, "fmi2GetReal(u)", ctrl.get_real, ctrl.c, u_out, nu, self.u)
-        get_u_rec = Call(ctrl, "fmi2GetReal(u and recorded)", ctrl.get_real, ctrl.c, u_out,
+        set_x = Call(ctrl, f"{set_c}(x)", ctrl.set_real, ctrl.c, x_in, nx, self.x)
+        get_u = Call(ctrl, f"{get_c}(u)", ctrl.get_real, ctrl.c, u_out, nu, self.u)
+        get_u_rec = Call(ctrl, f"{get_c}(u and recorded)", ctrl.get_real, ctrl.c, u_out,
                          u_out.n, self.u)
-        set_u = Call(plant, "fmi2SetReal(u)", plant.set_real, plant.c, u_in, nu, self.u)
+        set_u = Call(plant, f"{set_p}(u)", plant.set_real, plant.c, u_in, nu, self.u)
         set_r = []
         self.r = None
         if reference:
             self.r = Buffer(len(EXTERNAL_REFERENCE))
-            set_r = [Call(ctrl, "fmi2SetReal(reference)", ctrl.set_real, ctrl.c,
+            set_r = [Call(ctrl, f"{set_c}(reference)", ctrl.set_real, ctrl.c,
                           ctrl.vrs(EXTERNAL_REFERENCE), self.r.n, self.r)]
         # the main order: x, then the u that belongs to it
         self.to_controller = [get_x, set_x] + set_r
@@ -643,14 +656,15 @@ def recorded_steps(n: int, record_every: int) -> list[int]:
 
 
 def _real_parameters(instance: Instance, params: Mapping) -> list[Call]:
-    """The parameters as one fmi2SetReal, as libcosim sets an SSP parameter set."""
+    """The parameters as one fmi2SetReal / fmi3SetFloat64, as libcosim sets an SSP parameter
+    set."""
     if not params:
         return []
     names = list(params)
     vrs, buf = instance.vrs(names, real=True), Buffer(len(names))
     buf.np[:] = [float(params[n]) for n in names]
-    return [Call(instance, "fmi2SetReal(parameters)", instance.set_real, instance.c, vrs, vrs.n,
-                 buf)]
+    return [Call(instance, instance.fn("SetReal") + "(parameters)", instance.set_real, instance.c,
+                 vrs, vrs.n, buf)]
 
 
 def _initialize_libcosim(plant: Instance, ctrl: Instance, ex: Exchange, ctrl_params: Mapping,

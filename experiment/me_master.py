@@ -167,15 +167,16 @@ class ClosedLoopME:
         self.exchange = coupling.Exchange(p, c, from_plant, from_ctrl)
         self.u_held = np.zeros(len(VOLTAGES))           # u after the last event
         self._set_calls = [
-            Call(p, "fmi2SetContinuousStates", p.set_states, p.c, self.x, p.nx),
-            Call(c, "fmi2SetContinuousStates", c.set_states, c.c, self.x_c_addr, c.nx),
+            Call(p, p.fn("SetContinuousStates"), p.set_states, p.c, self.x, p.nx),
+            Call(c, c.fn("SetContinuousStates"), c.set_states, c.c, self.x_c_addr, c.nx),
         ] + self.exchange.main
         self._derivative_calls = [
-            Call(p, "fmi2GetDerivatives", p.get_derivatives, p.c, self.dx, p.nx),
-            Call(c, "fmi2GetDerivatives", c.get_derivatives, c.c, self.dx.addr + 8 * p.nx, c.nx),
+            Call(p, p.fn("GetDerivatives"), p.get_derivatives, p.c, self.dx, p.nx),
+            Call(c, c.fn("GetDerivatives"), c.get_derivatives, c.c, self.dx.addr + 8 * p.nx,
+                 c.nx),
         ]
         self._indicator_calls = [
-            Call(m, "fmi2GetEventIndicators", m.get_indicators, m.c, addr, m.nz)
+            Call(m, m.fn("GetEventIndicators"), m.get_indicators, m.c, addr, m.nz)
             for m, addr in ((p, self.z.addr), (c, self.z.addr + 8 * p.nz)) if m.nz]
         self._cur_t = None          # (t, y object) last set on the FMUs by an evaluation
         self._cur_y = None
@@ -216,32 +217,35 @@ class ClosedLoopME:
         return self.z.np.copy()
 
     def _diagnose(self, t, y, what: str, then: Sequence[Call] = ()):
-        """Some call of an evaluation did not return fmi2OK: redo it call by call to name it."""
+        """Some call of an evaluation did not return OK: redo it call by call to name it."""
         self.x.np[:] = y
         context = f" at t = {t!r} ({what})"
         for m in self.models:
-            m.check(m.set_time(m.c, t), "fmi2SetTime" + context)
+            m.check(m.set_time(m.c, t), m.fn("SetTime") + context)
         checked(self._set_calls + list(then), context)
         raise MEError(f"a call failed while {what} at t = {t!r}, but not when repeated")
 
     def read_states(self):
         p, c = self.plant, self.ctrl
-        p.check(p.get_states(p.c, self.x.addr, self.np_), "fmi2GetContinuousStates")
-        c.check(c.get_states(c.c, self.x_c_addr, self.nc), "fmi2GetContinuousStates")
+        p.check(p.get_states(p.c, self.x.addr, self.np_), p.fn("GetContinuousStates"))
+        c.check(c.get_states(c.c, self.x_c_addr, self.nc), c.fn("GetContinuousStates"))
         self.forget()
         return self.x.np.copy()
 
     def read_nominals(self):
         p, c = self.plant, self.ctrl
-        p.check(p.get_nominals(p.c, self.nominal.addr, self.np_), "fmi2GetNominals")
-        c.check(c.get_nominals(c.c, self.nom_c_addr, self.nc), "fmi2GetNominals")
+        p.check(p.get_nominals(p.c, self.nominal.addr, self.np_),
+                p.fn("GetNominalsOfContinuousStates"))
+        c.check(c.get_nominals(c.c, self.nom_c_addr, self.nc),
+                c.fn("GetNominalsOfContinuousStates"))
         return self.nominal.np.copy()
 
     # --- events --------------------------------------------------------------------------
     def event_iteration(self, t: float, max_iterations: int = 100):
-        """fmi2NewDiscreteStates on both, with the exchanged values propagated, until no one
-        needs another iteration and nothing exchanged changed. Returns (states_changed,
-        nominals_changed, next_event_time or None, termination message or None)."""
+        """fmi2NewDiscreteStates (fmi3UpdateDiscreteStates) on both, with the exchanged values
+        propagated, until no one needs another iteration and nothing exchanged changed.
+        Returns (states_changed, nominals_changed, next_event_time or None, termination message
+        or None)."""
         p, c, ex = self.plant, self.ctrl, self.exchange
         states_changed = nominals_changed = False
         t = float(t)
@@ -261,10 +265,10 @@ class ClosedLoopME:
                 if st == DISCARD or (st <= WARNING and info.terminateSimulation):
                     last = m.last_message()
                     return (states_changed, nominals_changed, None,
-                            f"{m.name}: fmi2NewDiscreteStates(t = {t!r}) returned "
+                            f"{m.name}: {m.fn('NewDiscreteStates')}(t = {t!r}) returned "
                             f"{STATUS.get(st, st)} with terminateSimulation = "
                             f"{bool(info.terminateSimulation)}" + (f": {last}" if last else ""))
-                m.check(st, f"fmi2NewDiscreteStates(t = {t!r})")
+                m.check(st, f"{m.fn('NewDiscreteStates')}(t = {t!r})")
                 needed |= bool(info.newDiscreteStatesNeeded)
                 states_changed |= bool(info.valuesOfContinuousStatesChanged)
                 nominals_changed |= bool(info.nominalsOfContinuousStatesChanged)
@@ -283,11 +287,11 @@ class ClosedLoopME:
 
     def enter_event_mode(self):
         for m in self.models:
-            m.check(m.enter_event_mode(m.c), "fmi2EnterEventMode")
+            m.check(m.enter_event_mode(m.c), m.fn("EnterEventMode"))
 
     def enter_continuous_mode(self):
         for m in self.models:
-            m.check(m.enter_continuous_mode(m.c), "fmi2EnterContinuousTimeMode")
+            m.check(m.enter_continuous_mode(m.c), m.fn("EnterContinuousTimeMode"))
 
     def completed_integrator_step(self) -> tuple[bool, bool]:
         enter = ctypes.c_int(0)
@@ -296,7 +300,7 @@ class ClosedLoopME:
         for m in self.models:
             if m.needs_completed_step:
                 m.check(m.completed_step(m.c, 1, ctypes.addressof(enter), ctypes.addressof(term)),
-                        "fmi2CompletedIntegratorStep")
+                        m.fn("CompletedIntegratorStep"))
                 step_event |= bool(enter.value)
                 terminate |= bool(term.value)
         return step_event, terminate
@@ -442,7 +446,8 @@ class _Run:
             self.t, self.y = t_new, solver.y.copy()
             if terminate:
                 stats.terminated = True
-                stats.termination = "fmi2CompletedIntegratorStep: terminateSimulation"
+                stats.termination = (loop.plant.fn("CompletedIntegratorStep")
+                                     + ": terminateSimulation")
             return "terminate" if terminate else "event"
         # u1, u2 as the plant last got them, inside (t_old, t_new]: at t_new (these pairs end
         # a step with a rhs there) or at a grid point

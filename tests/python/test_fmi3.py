@@ -7,13 +7,25 @@ import os
 
 import fmpy
 import numpy as np
+import pytest
 
-from experiment import cosim
+from experiment import cosim, coupling
 from test_model_exchange import PLANT_STOP, SCHEDULE, input_table
 
 
 def fmi3(fmu_dir: str, name: str) -> str:
     return os.path.join(fmu_dir, "fmi3", name)
+
+
+def test_a_refused_call_names_the_fmi3_function(fmu_dir):
+    """The masters' wrapper makes FMI 2.0's calls on the fmi3 functions; a refusal names the
+    function the FMU was called through, as the FMU's own message does."""
+    with coupling.slave(fmi3(fmu_dir, cosim.PLANT_FILE)) as s:
+        s.step(0.0, 0.01)
+        with pytest.raises(coupling.FMUError, match=r"fmi3DoStep\(t=0\.5, h=0\.01\) returned Error"):
+            s.step(0.5, 0.01)           # not the instance's time: the FMU must refuse
+        assert (s.fn("GetReal"), s.fn("NewDiscreteStates")) == ("fmi3GetFloat64",
+                                                                "fmi3UpdateDiscreteStates")
 
 
 def test_plant_model_exchange_fmi3_equals_fmi2(fmu_dir, plant_fmu):

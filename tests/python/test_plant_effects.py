@@ -1,7 +1,7 @@
 """The plant's hardware-like effects (issue 10) against scipy on an ODE written out again here.
 
 The six-state model (eq. 3 with the motor lags, the thrust map and smoothed Coulomb friction,
-as documented in src/models/helicopter.html) is transcribed independently of the FMU and of
+as documented in crates/aero-models/src/helicopter.html) is transcribed independently of the FMU and of
 tests/python/test_plant.py's four-state one, and solved with DOP853 at tight tolerances segment
 by segment (inputs held per communication step). Compared with it: the Co-Simulation FMU at
 1, 10 and 100 ms (the FMU's substep choice must see the lags' 1/T and the friction's slope),
