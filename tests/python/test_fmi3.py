@@ -22,7 +22,8 @@ def test_a_refused_call_names_the_fmi3_function(fmu_dir):
     function the FMU was called through, as the FMU's own message does."""
     with coupling.slave(fmi3(fmu_dir, cosim.PLANT_FILE)) as s:
         s.step(0.0, 0.01)
-        with pytest.raises(coupling.FMUError, match=r"fmi3DoStep\(t=0\.5, h=0\.01\) returned Error"):
+        refused = r"fmi3DoStep\(t=0\.5, h=0\.01\) returned Error"
+        with pytest.raises(coupling.FMUError, match=refused):
             s.step(0.5, 0.01)           # not the instance's time: the FMU must refuse
         assert (s.fn("GetReal"), s.fn("NewDiscreteStates")) == ("fmi3GetFloat64",
                                                                 "fmi3UpdateDiscreteStates")
