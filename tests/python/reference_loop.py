@@ -19,7 +19,7 @@ M = 1.07
 
 
 def physical_defaults() -> dict:
-    """The physical set that reproduces the paper's initial estimates (issue 2)."""
+    """The physical set that reproduces the paper's initial estimates."""
     l_cm = 0.0007 * G / 1.8436
     j = M * l_cm**2 / 0.0007
     return dict(

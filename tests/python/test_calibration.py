@@ -1,4 +1,4 @@
-"""experiment/calibrate.py (issue 10 §3): the fit reproduces the l = 0 hardware row it was fitted
+"""experiment/calibrate.py: the fit reproduces the l = 0 hardware row it was fitted
 to; the predictions for the other rows are plain runs with the same plant (nothing refitted),
 checked here against full-precision CSV runs recomputed independently; μ0 is the calibrated
 l = 0 run's max ||z|| after the transient.

@@ -1,4 +1,4 @@
-"""The plant's hardware-like effects (issue 10) against scipy on an ODE written out again here.
+"""The plant's hardware-like effects against scipy on an ODE written out again here.
 
 The six-state model (eq. 3 with the motor lags, the thrust map and smoothed Coulomb friction,
 as documented in crates/aero-models/src/helicopter.html) is transcribed independently of the FMU and of

@@ -10,8 +10,8 @@ import pytest
 
 from experiment import cosim
 
-# The data acquisition FMU (issue 10): not part of the main job's two-FMU loop, so not in
-# experiment/, but validated like the other two.
+# The data acquisition FMU: not part of the main job's two-FMU loop, so not among cosim's
+# files, but validated like the other two.
 DAQ_FILE = "AeroDAQ.fmu"
 LOOP_NAMES = [cosim.PLANT_FILE, cosim.CONTROLLER_FILE]
 NAMES = LOOP_NAMES + [DAQ_FILE]
