@@ -48,8 +48,9 @@ pub const MAX_DELAY: usize = 100;
 /// Slots of the delay line: one more than the longest delay, so that the sample being committed
 /// never overwrites the one the outputs show.
 const LINE: usize = MAX_DELAY + 1;
-/// Whole-number parameters are Reals (the variable table has Real and Boolean only); these
-/// bounds keep them exact in an f64 and in a u64.
+/// Whole-number parameters are Reals: one declaration for both FMI versions, and FMI 2.0's
+/// Integer has 32 bits, too few for a 53-bit seed. These bounds keep them exact in an f64 and
+/// in a u64.
 const MAX_WHOLE: f64 = 9_007_199_254_740_991.0; // 2^53 − 1
 
 /// The number of variables; the value array has one slot per value reference.
