@@ -9,13 +9,20 @@
 //!   their central differences;
 //! - an FMU state, serialized and restored after every input was changed and time moved on,
 //!   continues with the same bits (Co-Simulation steps, and Model Exchange by forward Euler with
-//!   its events handled).
+//!   its events handled);
+//! - random call sequences, half of them following a lifecycle, held against a shadow of the
+//!   standard's state machine (the tables of tests/common): a call forbidden in the shadow's
+//!   state fails with a message, an allowed one is not refused for its state, every call works
+//!   somewhere and every state is reached.
 //!
-//! The model-specific suites (state machines in every state, random call sequences against a
-//! shadow, the paper's loop) stay with the models they know.
+//! The model-specific suites (every call in every state with hostile arguments, random
+//! sequences whose shadow also predicts times, clocks and values, the paper's loop) stay with
+//! the models they know.
 
 mod common;
 use common::LOG;
+use common::fmi3_states::S as S3;
+use common::states::{Expect, S as S2};
 use common::fmi3::record_log_message;
 use fmu_import::archive::AnyFmu;
 use fmu_import::summary::{Summary, SummaryVariable};
@@ -744,41 +751,143 @@ impl Lcg {
     }
 }
 
-/// `steps` calls (and now and then a free and a new instance), each of which must work (OK,
-/// Warning, Discard) or fail with fmiError and a message through the logger; the instance is
-/// freed at the end, whatever state the sequence left it in. Half the calls follow `script`, a
-/// lifecycle that is started again where a call of it fails, so that the sequences reach the
-/// states deep in it; the other half are drawn from all `calls`.
+/// The standard's state machine of one version and interface, as the sequences hold the
+/// instance to it: the table of tests/common (which call is allowed in which state) and the
+/// transitions of the same sections of the standard.
+struct Machine<S: 'static> {
+    me: bool,
+    /// Every state, each of which the sequences must reach; a new instance is in the first.
+    states: &'static [S],
+    expect: fn(bool, &str, S) -> Expect,
+    /// The state after a call that returned `status`, given whether the table allowed it.
+    next: fn(bool, &str, c_int, bool, S) -> S,
+}
+
+/// FMI 2.0 (§3.2.3, §4.2.4): a refused call leaves the state as it was; an fmi2SetTime the
+/// instance refuses for a finite time ends the simulation.
+fn fmi2_next(me: bool, f: &str, status: c_int, allowed: bool, s: S2) -> S2 {
+    use common::states::*;
+    match (f, status) {
+        (_, _) if !allowed => s,
+        ("fmi2Reset", 0) => Instantiated,
+        ("fmi2EnterInitializationMode", 0) => InitializationMode,
+        ("fmi2ExitInitializationMode", 0) if me => EventMode,
+        ("fmi2ExitInitializationMode", 0) => StepComplete,
+        ("fmi2Terminate", 0) => Terminated,
+        ("fmi2DoStep", 0) => StepComplete,
+        ("fmi2DoStep", 2) => StepFailed,
+        ("fmi2EnterEventMode", 0) => EventMode,
+        ("fmi2EnterContinuousTimeMode", 0) => ContinuousTimeMode,
+        ("fmi2SetTime", 3) => Terminated,
+        _ => s,
+    }
+}
+
+/// FMI 3.0 (§2.3, §3.2, §4.2; Co-Simulation without event mode): fmi3Error, refused or not,
+/// leaves the instance in Terminated (§2.2.4).
+fn fmi3_next(me: bool, f: &str, status: c_int, _allowed: bool, s: S3) -> S3 {
+    use common::fmi3_states::*;
+    match (f, status) {
+        (_, 3) => Terminated,
+        ("fmi3Reset", 0) => Instantiated,
+        ("fmi3EnterInitializationMode", 0) => InitializationMode,
+        ("fmi3ExitInitializationMode", 0) if me => EventMode,
+        ("fmi3ExitInitializationMode", 0) => StepMode,
+        ("fmi3Terminate", 0) => Terminated,
+        ("fmi3EnterEventMode", 0) => EventMode,
+        ("fmi3EnterContinuousTimeMode", 0) => ContinuousTimeMode,
+        _ => s,
+    }
+}
+
+fn fmi2_expect(me: bool, f: &str, s: S2) -> Expect {
+    common::states::expect(if me { common::states::ME } else { common::states::CS }, f, s)
+}
+
+/// Co-Simulation without event mode refuses fmi3EnterEventMode (tests/fmi3_state_machine.rs).
+fn fmi3_expect(me: bool, f: &str, s: S3) -> Expect {
+    match common::fmi3_states::expect(me, false, f, s) {
+        Expect::Works if f == "fmi3EnterEventMode" && !me => Expect::WrongState,
+        e => e,
+    }
+}
+
+/// `steps` calls (and now and then a free and a new instance), each held against the shadow of
+/// the state machine: a call the standard forbids in the shadow's state must fail with fmiError
+/// and a message naming it; an allowed one must not be refused for its state, and may otherwise
+/// work (OK, Warning, Discard) or fail with fmiError and a message. The instance is freed at the
+/// end, whatever state the sequence left it in. Half the calls follow `script`, a lifecycle that
+/// is started again where a call of it fails, so that the sequences reach the states deep in it;
+/// the other half are drawn from all `calls`.
 #[allow(clippy::too_many_arguments)]
-fn random_sequence<C: Copy>(name: &str, seed: u64, steps: usize, calls: &[(&'static str, &dyn Fn(C) -> c_int)], script: &[&str], instantiate: &dyn Fn(usize) -> C, free: &dyn Fn(C), worked: &mut std::collections::BTreeMap<&'static str, usize>, findings: &mut Findings) {
+fn random_sequence<C: Copy, S: Copy + std::fmt::Debug>(name: &str, seed: u64, steps: usize, calls: &[(&'static str, &dyn Fn(C) -> c_int)], script: &[&str], machine: &Machine<S>, instantiate: &dyn Fn(usize) -> C, free: &dyn Fn(C), seen: &mut Seen, findings: &mut Findings) {
     let index = |name: &str| calls.iter().position(|c| c.0 == name).unwrap_or_else(|| panic!("{name} is not a call"));
     let script: Vec<usize> = script.iter().map(|s| index(s)).collect();
     let mut at = 0;
     let mut rng = Lcg(seed);
     let mut env = next_env();
     let mut c = instantiate(env);
+    let mut state = machine.states[0];
     let mut trail: Vec<&str> = Vec::new();
     for _ in 0..steps {
         if rng.below(40) == 0 {
             free(c);
             env = next_env();
             c = instantiate(env);
+            state = machine.states[0];
             trail.push("(new instance)");
             continue;
         }
         let scripted = rng.below(2) == 0;
         let (call, f) = calls[if scripted { script[at] } else { rng.below(calls.len()) }];
+        // The function the table knows the call by (the first, where it makes two).
+        let function = call.split(" + ").next().unwrap();
         trail.push(call);
+        seen.states.insert(format!("{} {} {state:?}", machine.me, function.get(..4).unwrap()));
         LOG.lock().unwrap().retain(|e| e.0 != env);
         let status = f(c);
         if scripted {
             at = if matches!(status, 0 | 1) { (at + 1) % script.len() } else { 0 };
         }
-        let fine = matches!(status, 0..=2) || (status == 3 && logged(env));
-        *worked.entry(call).or_default() += matches!(status, 0 | 1) as usize;
-        findings.check(fine, || format!("{name} (seed {seed}): {call} returned {status} without a message, after {:?}", &trail[trail.len().saturating_sub(8)..]));
+        let said: Vec<String> = common::messages(env).into_iter().map(|m| m.2).filter(|m| m.starts_with(function)).collect();
+        let refused_for_state = said.iter().any(|m| m.contains("not allowed in state"));
+        let expect = (machine.expect)(machine.me, function, state);
+        let recent = || format!("{:?}", &trail[trail.len().saturating_sub(8)..]);
+        match expect {
+            Expect::Works => {
+                findings.check(!refused_for_state, || format!("{name} (seed {seed}): {call} in {state:?} refused for its state: {said:?}, after {}", recent()));
+                findings.check(matches!(status, 0..=2) || (status == 3 && logged(env)), || format!("{name} (seed {seed}): {call} returned {status} without a message, after {}", recent()));
+            }
+            Expect::WrongState | Expect::WrongInterface => {
+                findings.check(status == 3 && !said.is_empty(), || format!("{name} (seed {seed}): {call} in {state:?} must fail with a message ({expect:?}): {status}, {said:?}, after {}", recent()));
+            }
+        }
+        state = (machine.next)(machine.me, function, status, expect == Expect::Works, state);
+        *seen.worked.entry(call).or_default() += matches!(status, 0 | 1) as usize;
     }
     free(c);
+}
+
+/// What the sequences reached, over all FMUs: how often each call worked, and each state the
+/// shadow was in when a call was made (by interface and version).
+#[derive(Default)]
+struct Seen {
+    worked: std::collections::BTreeMap<&'static str, usize>,
+    states: std::collections::BTreeSet<String>,
+}
+
+impl Seen {
+    /// Every call worked somewhere, and every state of `machines` was reached.
+    fn assert_complete<S: std::fmt::Debug>(&self, version: &str, machines: &[Machine<S>]) {
+        let never: Vec<_> = self.worked.iter().filter(|w| *w.1 == 0).map(|w| *w.0).collect();
+        assert!(never.is_empty(), "never returned OK: {never:?} ({:?})", self.worked);
+        for m in machines {
+            for s in m.states {
+                let key = format!("{} {version} {s:?}", m.me);
+                assert!(self.states.contains(&key), "no call was made in {s:?} (ME {}): {:?}", m.me, self.states);
+            }
+        }
+    }
 }
 
 /// The FMI 3.0 functions that take an instance, with arguments that are valid in some state:
@@ -912,36 +1021,46 @@ fn sequences() -> u64 {
     std::env::var("AERO_FMU_RANDOM_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(20)
 }
 
+const FMI3_MACHINES: [Machine<S3>; 2] = [
+    Machine { me: true, states: &common::fmi3_states::ME_STATES, expect: fmi3_expect, next: fmi3_next },
+    Machine { me: false, states: &common::fmi3_states::CS_STATES, expect: fmi3_expect, next: fmi3_next },
+];
+
 #[test]
-fn fmi3_random_call_sequences_work_or_fail_with_a_message() {
+fn fmi3_random_call_sequences_follow_the_state_machine() {
     let mut findings = Findings::default();
-    let mut worked = std::collections::BTreeMap::new();
+    let mut seen = Seen::default();
     each_fmi3(|m, me| {
         let calls = fmi3_calls(m);
         let calls: Vec<(&'static str, &dyn Fn(fmi3::Instance) -> c_int)> = calls.iter().map(|(n, f)| (*n, f.as_ref())).collect();
+        let machine = &FMI3_MACHINES[!me as usize];
         for seed in 0..sequences() {
-            random_sequence(&format!("{} (ME {me})", m.name), seed, 200, &calls, if me { ME3 } else { CS3 }, &|env| m.instantiate(me, env), &|c| unsafe { (m.f.free_instance)(c) }, &mut worked, &mut findings);
+            random_sequence(&format!("{} (ME {me})", m.name), seed, 200, &calls, if me { ME3 } else { CS3 }, machine, &|env| m.instantiate(me, env), &|c| unsafe { (m.f.free_instance)(c) }, &mut seen, &mut findings);
         }
     });
     findings.assert_none();
-    // The sequences reach the states where each function works.
-    let never: Vec<_> = worked.iter().filter(|w| *w.1 == 0).map(|w| *w.0).collect();
-    assert!(never.is_empty(), "never returned OK: {never:?} ({worked:?})");
+    seen.assert_complete("fmi3", &FMI3_MACHINES);
 }
 
+/// Co-Simulation's StepFailed is left out: only a step the model discards leads there, and
+/// these sequences' steps of 0.01 s are never discarded (tests/random_calls.rs reaches it).
+const FMI2_MACHINES: [Machine<S2>; 2] = [
+    Machine { me: true, states: &common::states::ME_STATES, expect: fmi2_expect, next: fmi2_next },
+    Machine { me: false, states: &[S2::Instantiated, S2::InitializationMode, S2::StepComplete, S2::Terminated], expect: fmi2_expect, next: fmi2_next },
+];
+
 #[test]
-fn fmi2_random_call_sequences_work_or_fail_with_a_message() {
+fn fmi2_random_call_sequences_follow_the_state_machine() {
     let mut findings = Findings::default();
-    let mut worked = std::collections::BTreeMap::new();
+    let mut seen = Seen::default();
     each_fmi2(|m, me| {
         let calls = fmi2_calls(m);
         let calls: Vec<(&'static str, &dyn Fn(fmi2::Component) -> c_int)> = calls.iter().map(|(n, f)| (*n, f.as_ref())).collect();
+        let machine = &FMI2_MACHINES[!me as usize];
         for seed in 0..sequences() {
-            random_sequence(&format!("{} (ME {me})", m.name), seed, 200, &calls, if me { ME2 } else { CS2 }, &|env| m.instantiate(me, env), &|c| unsafe { (m.f.free_instance)(c) }, &mut worked, &mut findings);
+            random_sequence(&format!("{} (ME {me})", m.name), seed, 200, &calls, if me { ME2 } else { CS2 }, machine, &|env| m.instantiate(me, env), &|c| unsafe { (m.f.free_instance)(c) }, &mut seen, &mut findings);
         }
     });
     findings.assert_none();
-    // The sequences reach the states where each function works.
-    let never: Vec<_> = worked.iter().filter(|w| *w.1 == 0).map(|w| *w.0).collect();
-    assert!(never.is_empty(), "never returned OK: {never:?} ({worked:?})");
+    seen.assert_complete("fmi2", &FMI2_MACHINES);
 }
