@@ -38,7 +38,7 @@ use aero_models::controller;
 use common::fmi3::{Fmi3, LogMessage, record_log_message};
 use common::fmi3_states::*;
 use common::*;
-use random_support::{TimeArg, Times, count_messages, real, stop_time, tallies, tally, time_arg, told, verdict};
+use random_support::{FEW, MANY, TimeArg, Times, count_messages, real, stop_time, tallies, tally, time_arg, told, verdict};
 use proptest::prelude::*;
 use std::collections::{BTreeMap, BTreeSet};
 use std::ffi::{CString, c_char, c_int, c_void};
@@ -54,6 +54,14 @@ const CS_EVENT_MODE: bool = true;
 static OUTCOMES: Mutex<BTreeMap<(&'static str, c_int), usize>> = Mutex::new(BTreeMap::new());
 /// The states the shadows were in when called: (Model Exchange, eventModeUsed, state).
 static VISITED: Mutex<BTreeSet<(bool, bool, &'static str)>> = Mutex::new(BTreeSet::new());
+
+/// The states that more than 70 % of single sequences call in (random_support::FEW): all but
+/// Co-Simulation's StepComplete with eventModeUsed and Model Exchange's ContinuousTimeMode.
+const FEW_STATES: [(bool, bool, &str); 12] = [
+    (false, false, "Instantiated"), (false, false, "InitializationMode"), (false, false, "StepComplete"), (false, false, "Terminated"),
+    (false, true, "Instantiated"), (false, true, "InitializationMode"), (false, true, "EventMode"), (false, true, "Terminated"),
+    (true, false, "Instantiated"), (true, false, "InitializationMode"), (true, false, "EventMode"), (true, false, "Terminated"),
+];
 
 /// How the importer asks for an instance: which interface, and what may be wrong with it.
 #[derive(Clone, Copy, Debug)]
@@ -1184,9 +1192,9 @@ fn judge_set_clock(sh: &Shadow, on: bool, status: c_int, told: &random_support::
 
 /// The rules of fmi3SetClock the shadow judges (`judge_set_clock`), each of which the default
 /// number of sequences reaches.
-const CLOCK_RULES: [&str; 4] = [
-    "SetClock(false) in Event Mode: OK", "SetClock(true) where the clock does not tick: Error", "SetClock(true) at a tick: OK",
-    "SetClock(true) between ticks: Error",
+const CLOCK_RULES: [(&str, u32); 4] = [
+    ("SetClock(false) in Event Mode: OK", MANY), ("SetClock(true) where the clock does not tick: Error", MANY), ("SetClock(true) at a tick: OK", FEW),
+    ("SetClock(true) between ticks: Error", MANY),
 ];
 
 #[test]
@@ -1222,29 +1230,30 @@ fn random_fmi3_call_sequences_never_crash_and_follow_the_state_machine() {
     let activations: usize = judged.iter().filter(|(r, _)| r.starts_with("SetClock(true)") && !r.contains("abstained")).map(|(_, n)| n).sum();
     eprintln!("the shadow judged (rule -> calls): {judged:?}");
     eprintln!("fmi3SetClock(true) in Event Mode: {activations} judged, {} abstained", judged.get("SetClock(true): abstained, the schedule not known").unwrap_or(&0));
-    if cases < 100 {
-        eprintln!("coverage of the state machine not judged for {cases} sequences (judged from 100 on)");
-        return;
-    }
     random_support::assert_judged(&random_support::SET_TIME_RULES, cases);
     random_support::assert_judged(&CLOCK_RULES, cases);
-    assert!(calls.get() >= 100_000, "{} calls", calls.get());
-    // Every state of the three machines (CS 4, CS with event mode 5, ME 5) was called in.
+    // Three in four operations become calls, however few the sequences (558 a sequence of
+    // 600 on average, 48 the standard deviation, 442 the fewest, counted over 150).
+    assert!(calls.get() * 4 >= cases as usize * OPS_PER_CASE * 3, "{} calls", calls.get());
+    // The states of the three machines (CS 4, CS with event mode 5, ME 5) called in.
     let visited = VISITED.lock().unwrap();
-    assert_eq!(visited.len(), CS_STATES.len() + CS_EVENT_STATES.len() + ME_STATES.len(), "{visited:?}");
-    let reached = |f: &'static str, status: c_int| outcomes.get(&(f, status)).copied().unwrap_or(0);
-    for (f, status) in [
-        ("fmi3InstantiateModelExchange", OK), ("fmi3InstantiateCoSimulation", OK), ("fmi3InstantiateCoSimulation", ERROR),
-        ("fmi3InstantiateScheduledExecution", ERROR), ("fmi3EnterInitializationMode", OK), ("fmi3ExitInitializationMode", OK),
-        ("fmi3DoStep", OK), ("fmi3DoStep", ERROR), ("fmi3DoStep", DISCARD), ("fmi3GetFloat64", OK), ("fmi3SetFloat64", OK),
-        ("fmi3SetFloat64", ERROR), ("fmi3GetBoolean", OK), ("fmi3SetBoolean", OK), ("fmi3GetFMUState", OK), ("fmi3SetFMUState", OK),
-        ("fmi3SetFMUState", ERROR), ("fmi3DeserializeFMUState", OK), ("fmi3Terminate", OK), ("fmi3Reset", OK),
-        ("fmi3EnterEventMode", OK), ("fmi3EnterContinuousTimeMode", OK), ("fmi3EnterStepMode", OK), ("fmi3UpdateDiscreteStates", OK), ("fmi3SetTime", OK),
-        ("fmi3SetContinuousStates", OK), ("fmi3GetContinuousStateDerivatives", OK), ("fmi3GetEventIndicators", OK),
-        ("fmi3CompletedIntegratorStep", OK), ("fmi3GetDirectionalDerivative", OK), ("fmi3GetAdjointDerivative", OK),
-        ("fmi3GetVariableDependencies", OK), ("fmi3GetClock", OK), ("fmi3SetClock", OK), ("fmi3GetIntervalDecimal", OK),
-        ("fmi3SetIntervalDecimal", OK), ("fmi3GetNumberOfEventIndicators", OK),
-    ] {
-        assert!(reached(f, status) > 0, "no call of {f} returned {status} in {cases} sequences");
+    if cases >= MANY {
+        assert_eq!(visited.len(), CS_STATES.len() + CS_EVENT_STATES.len() + ME_STATES.len(), "{visited:?}");
+    } else if cases >= FEW {
+        for state in &FEW_STATES {
+            assert!(visited.contains(state), "never called in {state:?} in {cases} sequences: {visited:?}");
+        }
     }
+    random_support::assert_reached(&outcomes, &[
+        ("fmi3InstantiateModelExchange", OK, FEW), ("fmi3InstantiateCoSimulation", OK, FEW), ("fmi3InstantiateCoSimulation", ERROR, FEW),
+        ("fmi3InstantiateScheduledExecution", ERROR, MANY), ("fmi3EnterInitializationMode", OK, FEW), ("fmi3ExitInitializationMode", OK, FEW),
+        ("fmi3DoStep", OK, FEW), ("fmi3DoStep", ERROR, FEW), ("fmi3DoStep", DISCARD, MANY), ("fmi3GetFloat64", OK, FEW), ("fmi3SetFloat64", OK, FEW),
+        ("fmi3SetFloat64", ERROR, FEW), ("fmi3GetBoolean", OK, FEW), ("fmi3SetBoolean", OK, FEW), ("fmi3GetFMUState", OK, FEW), ("fmi3SetFMUState", OK, FEW),
+        ("fmi3SetFMUState", ERROR, FEW), ("fmi3DeserializeFMUState", OK, MANY), ("fmi3Terminate", OK, MANY), ("fmi3Reset", OK, FEW),
+        ("fmi3EnterEventMode", OK, MANY), ("fmi3EnterContinuousTimeMode", OK, FEW), ("fmi3EnterStepMode", OK, MANY), ("fmi3UpdateDiscreteStates", OK, FEW),
+        ("fmi3SetTime", OK, FEW), ("fmi3SetContinuousStates", OK, MANY), ("fmi3GetContinuousStateDerivatives", OK, FEW), ("fmi3GetEventIndicators", OK, FEW),
+        ("fmi3CompletedIntegratorStep", OK, MANY), ("fmi3GetDirectionalDerivative", OK, MANY), ("fmi3GetAdjointDerivative", OK, MANY),
+        ("fmi3GetVariableDependencies", OK, MANY), ("fmi3GetClock", OK, MANY), ("fmi3SetClock", OK, FEW), ("fmi3GetIntervalDecimal", OK, MANY),
+        ("fmi3SetIntervalDecimal", OK, MANY), ("fmi3GetNumberOfEventIndicators", OK, MANY),
+    ], cases);
 }

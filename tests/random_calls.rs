@@ -524,25 +524,19 @@ fn random_call_sequences_never_crash_and_follow_the_state_machine() {
         LOG.lock().unwrap().clear();
         prop_assert_eq!(caught_panics(), panics_before, "a panic was caught at the boundary");
     });
-    // The sequences reached every part of both state machines, not only refusals. A few
-    // sequences (the valgrind run's 8) cannot be expected to; the default 200 do, every time
-    // this was tried (and a broken driver or a library that refuses everything fails here).
+    // The sequences reached every part of both state machines, not only refusals (a broken
+    // driver or a library that refuses everything fails here), as far as their number lets
+    // one expect: random_support::FEW says what the valgrind run's 8 are held to.
     let outcomes = OUTCOMES.lock().unwrap();
     eprintln!("outcomes (function, status) -> count: {outcomes:?}");
     let judged = tallies();
     eprintln!("the shadow judged (rule -> calls): {judged:?}");
-    if cases < 100 {
-        eprintln!("coverage of the state machines not judged for {cases} sequences (judged from 100 on)");
-        return;
-    }
     random_support::assert_judged(&random_support::SET_TIME_RULES, cases);
-    let reached = |f: &'static str, status: c_int| outcomes.get(&(f, status)).copied().unwrap_or(0);
-    for (f, status) in [
-        ("fmi2ExitInitializationMode", OK), ("fmi2DoStep", OK), ("fmi2DoStep", ERROR), ("fmi2DoStep", DISCARD),
-        ("fmi2GetReal", OK), ("fmi2SetReal", OK), ("fmi2SetReal", ERROR), ("fmi2GetFMUstate", OK), ("fmi2SetFMUstate", OK),
-        ("fmi2SetFMUstate", ERROR), ("fmi2DeSerializeFMUstate", OK), ("fmi2Terminate", OK), ("fmi2Reset", OK),
-        ("fmi2EnterContinuousTimeMode", OK), ("fmi2GetDerivatives", OK), ("fmi2NewDiscreteStates", OK),
-    ] {
-        assert!(reached(f, status) > 0, "no call of {f} returned {status} in {cases} sequences");
-    }
+    use random_support::{FEW, MANY};
+    random_support::assert_reached(&outcomes, &[
+        ("fmi2ExitInitializationMode", OK, FEW), ("fmi2DoStep", OK, FEW), ("fmi2DoStep", ERROR, FEW), ("fmi2DoStep", DISCARD, MANY),
+        ("fmi2GetReal", OK, FEW), ("fmi2SetReal", OK, FEW), ("fmi2SetReal", ERROR, FEW), ("fmi2GetFMUstate", OK, FEW), ("fmi2SetFMUstate", OK, FEW),
+        ("fmi2SetFMUstate", ERROR, FEW), ("fmi2DeSerializeFMUstate", OK, MANY), ("fmi2Terminate", OK, MANY), ("fmi2Reset", OK, FEW),
+        ("fmi2EnterContinuousTimeMode", OK, MANY), ("fmi2GetDerivatives", OK, MANY), ("fmi2NewDiscreteStates", OK, MANY),
+    ], cases);
 }

@@ -74,18 +74,38 @@ pub fn verdict(rule: &'static str, function: &str, status: c_int, expected: c_in
     }
 }
 
-/// The rules of fmiSetTime the shadows judge (`Times::rule`), each of which the default
-/// number of sequences reaches.
-pub const SET_TIME_RULES: [&str; 6] = [
-    "SetTime within the bounds: OK", "SetTime not finite: Error", "SetTime before the start time: Error",
-    "SetTime before the second last completed step: Error", "SetTime before the last event: Error", "SetTime past the stop time: Error",
+/// The number of sequences from which a coverage entry is judged. `FEW`, the valgrind run's
+/// (build/valgrind.sh), for what more than 70 % of single sequences reach (counted over 300):
+/// all eight miss it with a chance below 1e-4, so memcheck is seen to have watched the
+/// instances stepped, read, written, saved, restored and reset, not only refusals. `MANY` for
+/// the rarer rest; the rarest (3 % of single sequences: fmi2SetTime past the stop time or
+/// before the second last completed step) escape the default 200 with a chance near 0.2 %.
+pub const FEW: u32 = 8;
+pub const MANY: u32 = 100;
+
+/// The rules of fmiSetTime the shadows judge (`Times::rule`), each with the number of
+/// sequences from which it must have been judged.
+pub const SET_TIME_RULES: [(&str, u32); 6] = [
+    ("SetTime within the bounds: OK", FEW), ("SetTime not finite: Error", MANY), ("SetTime before the start time: Error", MANY),
+    ("SetTime before the second last completed step: Error", MANY), ("SetTime before the last event: Error", MANY), ("SetTime past the stop time: Error", MANY),
 ];
 
-/// Every rule in `rules` judged at least once.
-pub fn assert_judged(rules: &[&str], cases: u32) {
+/// Every rule in `rules` judged at least once, if `cases` sequences are enough to expect it.
+pub fn assert_judged(rules: &[(&str, u32)], cases: u32) {
     let judged = tallies();
-    for rule in rules {
+    for (rule, _) in rules.iter().filter(|(_, from)| cases >= *from) {
         assert!(judged.get(rule).is_some_and(|&n| n > 0), "no call was judged by the rule {rule:?} in {cases} sequences");
+    }
+}
+
+/// Every (function, status) of `must` returned at least once, if `cases` sequences are enough
+/// to expect it; fewer than `FEW` are not judged at all, and say so.
+pub fn assert_reached(outcomes: &BTreeMap<(&'static str, c_int), usize>, must: &[(&str, c_int, u32)], cases: u32) {
+    if cases < FEW {
+        eprintln!("coverage not judged for {cases} sequences (judged from {FEW} on)");
+    }
+    for (f, status, _) in must.iter().filter(|(_, _, from)| cases >= *from) {
+        assert!(outcomes.get(&(*f, *status)).is_some_and(|&n| n > 0), "no call of {f} returned {status} in {cases} sequences");
     }
 }
 
