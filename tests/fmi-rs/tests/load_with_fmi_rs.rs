@@ -66,7 +66,7 @@ const THETA2: [f64; 2] = [0.4374, 0.0014];
 const BETA: [f64; 4] = [0.0506, 0.0506, 0.0645, 0.081];
 
 /// Eqs. (3)–(4). `printed` selects the Coriolis factor of φ2 as printed in the paper (x2) instead
-/// of the Euler–Lagrange x3 that the plant uses by default (README, "Choices").
+/// of the Euler–Lagrange x3 that the plant uses by default (docs/fmus.md, "Choices where the paper is ambiguous").
 fn rhs(x: [f64; 4], u: [f64; 2], printed: bool) -> [f64; 4] {
     let (s, c) = x[0].sin_cos();
     let phi1 = [-x[2], -s, x[3] * x[3] * c * s];
