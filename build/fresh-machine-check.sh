@@ -5,7 +5,7 @@
 # again), a new venv and no pip cache. The packages that were installed before are reinstalled at
 # the end, whatever the outcome.
 #
-# Not part of every CI run (it takes 25-35 minutes and changes the machine's packages); run it
+# Not part of every CI run (it takes 40-50 minutes and changes the machine's packages); run it
 # as root before resolving anything that adds a system dependency or a toolchain:
 #   build/fresh-machine-check.sh [WORKDIR]
 # binutils stays: gcc, which the Rust toolchain links with, depends on it, so a machine that can
@@ -18,12 +18,16 @@ mkdir -p "$work"
 log="$work/log"
 
 # What system-deps.sh brings in: valgrind, and libclang-dev with what it depends on; and what
-# windows-toolchain.sh brings in: the mingw-w64 cross compiler and wine64 (the libraries they
-# pull in from elsewhere, fonts and the like, stay).
+# cross-toolchain.sh brings in: the mingw-w64 and aarch64 cross compilers, the aarch64 C
+# library, wine64 and qemu-user (the libraries they pull in from elsewhere, fonts and the like,
+# stay).
 removable=(valgrind libclang-dev libclang-14-dev libclang1-14 libclang-common-14-dev libclang-rt-14-dev
   gcc-mingw-w64-x86-64 gcc-mingw-w64-x86-64-posix gcc-mingw-w64-x86-64-posix-runtime
   gcc-mingw-w64-x86-64-win32 gcc-mingw-w64-x86-64-win32-runtime gcc-mingw-w64-base
-  binutils-mingw-w64-x86-64 mingw-w64-x86-64-dev mingw-w64-common libz-mingw-w64 wine64 libwine)
+  binutils-mingw-w64-x86-64 mingw-w64-x86-64-dev mingw-w64-common libz-mingw-w64 wine64 libwine
+  gcc-aarch64-linux-gnu gcc-12-aarch64-linux-gnu cpp-aarch64-linux-gnu cpp-12-aarch64-linux-gnu
+  binutils-aarch64-linux-gnu libc6-dev-arm64-cross libc6-arm64-cross linux-libc-dev-arm64-cross
+  libgcc-12-dev-arm64-cross libgcc-s1-arm64-cross qemu-user)
 before=()
 for p in "${removable[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" && before+=("$p")

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Builds the release libraries for Linux (the normal toolchain) and for Windows (the cross
-# toolchain of build/windows-toolchain.sh, set up in the build tree on the first run), and
-# writes the helicopter FMUs, target/fmu/<model>.fmu (FMI 2.0) and target/fmu/fmi3/<model>.fmu
-# (FMI 3.0), each with both binaries, the SSPs of the closed loop beside them (and refreshes
+# Builds the release libraries for x86-64 Linux (the normal toolchain), and for x86-64 Windows and
+# aarch64 Linux (the cross toolchain of build/cross-toolchain.sh, set up in the build tree on the
+# first run), and writes the helicopter FMUs, target/fmu/<model>.fmu (FMI 2.0) and
+# target/fmu/fmi3/<model>.fmu (FMI 3.0), each with the three binaries, the SSPs of the closed
+# loop beside them (and refreshes
 # modelDescription/*.xml and modelDescription/fmi3/*.xml), and the re-exported Reference FMUs
-# of examples/ under target/fmu/examples/ and target/fmu/examples/fmi3/. Stops if either
-# platform cannot be built.
+# of examples/ under target/fmu/examples/ and target/fmu/examples/fmi3/. Stops if any platform
+# cannot be built.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
@@ -14,15 +15,19 @@ cd "$root"
 mapfile -t examples < <(for m in "$root"/examples/*/Cargo.toml; do sed -n 's/^name = "\(.*\)"$/\1/p' "$m" | head -n1; done)
 cargo build --release --workspace --quiet
 cargo build --release --quiet --examples "${examples[@]/#/-p}"
-# Packaging needs the mingw linker only; the tests (build/test.sh) also set up wine.
-"$root/build/windows-toolchain.sh" --no-wine
-# std is built from its sources for the target (-Zbuild-std): no prebuilt Windows std of this
-# compiler's version exists here. panic_abort is only there to satisfy std's build; the
-# profile's panic = "unwind" stays, so that every export can catch panics.
-"$root/target/windows-toolchain/bin/cargo" build --release --quiet -Zbuild-std=std,panic_abort \
-    --target x86_64-pc-windows-gnu --target-dir "$root/target/win64" -p aero-fmu "${examples[@]/#/-p}"
+# Packaging needs the linkers only; the tests also set up wine and qemu (--run).
+"$root/build/cross-toolchain.sh" windows aarch64
+# std is built from its sources for each target (-Zbuild-std): no prebuilt std of this
+# compiler's version exists here for either. panic_abort is only there to satisfy std's build;
+# the profile's panic = "unwind" stays, so that every export can catch panics.
+for triple in x86_64-pc-windows-gnu aarch64-unknown-linux-gnu; do
+    dir="$( [[ $triple == x86_64-* ]] && echo win64 || echo aarch64 )"
+    "$root/target/cross-toolchain/bin/cargo" build --release --quiet -Zbuild-std=std,panic_abort \
+        --target "$triple" --target-dir "$root/target/$dir" -p aero-fmu "${examples[@]/#/-p}"
+done
 win="$root/target/win64/x86_64-pc-windows-gnu/release"
-"$root/target/release/aero-fmu-package" --win-lib "$win/aero_fmu.dll" "$@"
+arm="$root/target/aarch64/aarch64-unknown-linux-gnu/release"
+"$root/target/release/aero-fmu-package" --win-lib "$win/aero_fmu.dll" --aarch64-lib "$arm/libaero_fmu.so" "$@"
 for e in "${examples[@]}"; do
-    "$root/target/release/examples/package-$e" --win-lib "$win/${e//-/_}.dll" --out "$root/target/fmu/examples"
+    "$root/target/release/examples/package-$e" --win-lib "$win/${e//-/_}.dll" --aarch64-lib "$arm/lib${e//-/_}.so" --out "$root/target/fmu/examples"
 done

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Every test: the Rust suite (unit, FFI through the real shared library, modelDescription
 # freshness, the fmi crate as importer), valgrind memcheck of the FFI suite, the Windows DLL
-# under wine (imports, exports, the paper loop byte-identical to Linux, FMU states across
-# platforms, and the Rust test suite built for Windows on the debug DLL), and the Python suite (fmpy validation, plant vs scipy, closed loop vs the
-# independent reference, libcosim, the main job).
+# under wine and the aarch64 library under qemu (imports, exports, the paper loop
+# byte-identical to x86-64 Linux in both FMI versions, FMU states across platforms, the runner
+# built for aarch64, and the Rust test suite built for each platform on its debug library), and
+# the Python suite (fmpy validation, plant vs scipy, closed loop vs the independent reference,
+# libcosim, the main job).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/build/system-deps.sh"
@@ -17,6 +19,8 @@ cargo test --workspace
 # so is any rustdoc warning.
 RUSTDOCFLAGS="-D warnings" cargo doc -p fmu-core --no-deps --quiet
 "$root/build/valgrind.sh"
-"$root/tests/windows/run.sh"
-"$root/tests/windows/rust-tests.sh"
+for platform in windows aarch64; do
+    "$root/tests/platforms/run.sh" "$platform"
+    "$root/tests/platforms/rust-tests.sh" "$platform"
+done
 "$root/.venv/bin/python" -m pytest tests/python -q "$@"

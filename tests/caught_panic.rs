@@ -2,7 +2,7 @@
 //! function runs in catches it, returns fmi2Error, tells the logger, counts it, and puts the
 //! instance in the Error state, from which only fmi2Reset (or fmi2FreeInstance) leads out.
 //! The panic comes from `fmu_core_panic_for_test`, a hook of debug builds that panics inside
-//! that same guard. Run on Linux and, by tests/windows/rust-tests.sh, on the DLL under wine.
+//! that same guard. Run on Linux and, by tests/platforms/rust-tests.sh, on the DLL under wine and the aarch64 library under qemu.
 //!
 //! One test only: the panic counter is global to the library, and another test panicking in
 //! the same process at the same time would change it.

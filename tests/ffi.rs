@@ -60,7 +60,7 @@ fn sorted(names: &[String]) -> Vec<&str> {
 }
 
 /// The names in the dynamic symbol table of a shared library, by nm. Linux only: the DLL's
-/// export table is checked with objdump by tests/windows/run.sh.
+/// export table is checked with objdump by tests/platforms/run.sh.
 #[cfg(unix)]
 fn exported_symbols(library: &std::path::Path) -> Vec<String> {
     let out = std::process::Command::new("nm").args(["-D", "--defined-only"]).arg(library).output().expect("nm runs");

@@ -555,7 +555,7 @@ fn fmi3_state_restores_in_a_fresh_process_bit_identically() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("plant.bin"), &bp).unwrap();
     std::fs::write(dir.join("ctrl.bin"), &bc).unwrap();
-    let status = std::process::Command::new(std::env::current_exe().unwrap())
+    let status = common::this_test_again()
         .args(["--exact", "child_continues_from_serialized_fmi3_state", "--include-ignored", "--nocapture"])
         .env("AERO_FMU3_STATE_DIR", &dir)
         .status()

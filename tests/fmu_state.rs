@@ -69,7 +69,7 @@ fn save_restore_continues_bit_identically() {
     std::fs::write(dir.join("plant.bin"), &bp).unwrap();
     std::fs::write(dir.join("ctrl.bin"), &bc).unwrap();
     std::fs::write(dir.join("t"), t_saved.to_bits().to_string()).unwrap();
-    let status = std::process::Command::new(std::env::current_exe().unwrap())
+    let status = common::this_test_again()
         .args(["--exact", "child_continues_from_serialized_state", "--include-ignored", "--nocapture"])
         .env("AERO_FMU_STATE_DIR", &dir)
         .status()

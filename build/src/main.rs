@@ -1,15 +1,16 @@
 //! Packaging: writes `target/fmu/<modelIdentifier>.fmu` (FMI 2.0) and
 //! `target/fmu/fmi3/<modelIdentifier>.fmu` (FMI 3.0) for every model — modelDescription.xml
 //! generated from the model's variable table, the release library of each platform under the
-//! version's platform folder (FMI 2.0 `binaries/linux64/<modelIdentifier>.so` and
-//! `binaries/win64/<modelIdentifier>.dll`, FMI 3.0 `binaries/x86_64-linux/` and
-//! `binaries/x86_64-windows/`; the same two files in both: one library exports the functions of
-//! both versions), and `documentation/index.html` — plus `HelicopterLoop.ssp` (plant and
-//! controller) and `HelicopterLoopDAQ.ssp` (plant, AeroDAQ, controller) of each version's FMUs, and refreshes the committed copies under `modelDescription/` and
-//! `modelDescription/fmi3/`. Both binaries are required: an FMU is never written with a
-//! platform missing.
+//! version's platform folder (FMI 2.0 `binaries/linux64/<modelIdentifier>.so`,
+//! `binaries/win64/<modelIdentifier>.dll` and `binaries/aarch64-linux/<modelIdentifier>.so`,
+//! FMI 3.0 `binaries/x86_64-linux/`, `binaries/x86_64-windows/` and `binaries/aarch64-linux/`;
+//! the same three files in both: one library exports the functions of both versions), and
+//! `documentation/index.html` — plus `HelicopterLoop.ssp` (plant and controller) and
+//! `HelicopterLoopDAQ.ssp` (plant, AeroDAQ, controller) of each version's FMUs, and refreshes
+//! the committed copies under `modelDescription/` and `modelDescription/fmi3/`. Every binary is
+//! required: an FMU is never written with a platform missing.
 //!
-//! Usage: aero-fmu-package [--lib PATH] [--win-lib PATH] [--out DIR] [--descriptions DIR], run
+//! Usage: aero-fmu-package [--lib PATH] [--win-lib PATH] [--aarch64-lib PATH] [--out DIR] [--descriptions DIR], run
 //! from the repository's root (`build/package.sh`); the packaging itself is `fmu-packager`'s.
 
 mod ssp;

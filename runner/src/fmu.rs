@@ -1,6 +1,6 @@
 //! One FMI 2.0 Co-Simulation FMU, loaded as any importer loads it, through the workspace's
 //! importer (`fmu-import`: the archive unpacked into a private directory, modelDescription.xml
-//! read, the binary `binaries/linux64/<modelIdentifier>.so` opened with dlopen, and nothing but
+//! read, the binary `binaries/linux64/<modelIdentifier>.so` (`aarch64-linux` on ARM) opened with dlopen, and nothing but
 //! the standard's C functions called through their addresses, with the C types transcribed from
 //! the FMI 2.0 headers rather than taken from the aero-fmu crate). What stays here is the
 //! runner's master: which calls it makes, and errors that carry the FMU's last message.
@@ -17,10 +17,11 @@ use std::sync::Mutex;
 
 pub use fmu_import::archive::{ModelDescription, Type, Variable};
 
-// The runner loads the FMUs' binaries/linux64 libraries (the win64 ones beside them are for
-// Windows importers), and the logger below relies on the x86-64 System V calling convention.
-#[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
-compile_error!("aero-fmu-run loads binaries/linux64 FMUs and needs the x86-64 System V ABI");
+// The runner loads the FMUs' Linux libraries (binaries/linux64 on x86-64, aarch64-linux on
+// 64-bit ARM), and the logger below relies on how those two ABIs pass a variadic call's
+// arguments (`fmi2::logger`).
+#[cfg(not(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64"))))]
+compile_error!("aero-fmu-run runs on x86-64 or aarch64 Linux");
 
 fmu_import::functions! {
     /// The functions of the standard the runner calls: no more, so that an FMU exporting only

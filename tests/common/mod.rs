@@ -1,7 +1,7 @@
 //! The tests' side of the workspace's importer (`fmu-import`): the real shared library, found
 //! next to the test executable and refused if older than the sources (test policy, not the
-//! importer's), opened with dlopen (LoadLibraryA on Windows, where tests/windows/rust-tests.sh
-//! runs these tests under wine on the DLL) as a tool would, and the exported C functions called
+//! importer's), opened with dlopen (LoadLibraryA on Windows, where tests/platforms/rust-tests.sh
+//! runs these tests under wine on the DLL, as it runs them under qemu for aarch64) as a tool would, and the exported C functions called
 //! through their addresses. The helpers assert what every test expects (fmi2OK, a logger that
 //! records); the raw tables stay public for the calls the tests make wrong on purpose.
 #![allow(dead_code)]
@@ -25,6 +25,23 @@ pub type Callbacks = fmi2::CallbackFunctions;
 pub const LIBRARY_FILE: &str = "libaero_fmu.so";
 #[cfg(windows)]
 pub const LIBRARY_FILE: &str = "aero_fmu.dll";
+
+/// This test executable, to be run again as a child process. Under an emulator that cannot
+/// follow an exec of a foreign program (qemu-user without binfmt_misc) the child is started
+/// through it: `AERO_TEST_RUNNER` holds its command line (tests/platforms/rust-tests.sh).
+pub fn this_test_again() -> std::process::Command {
+    let exe = std::env::current_exe().unwrap();
+    let runner = std::env::var("AERO_TEST_RUNNER").unwrap_or_default();
+    let mut words = runner.split_whitespace();
+    match words.next() {
+        Some(program) => {
+            let mut c = std::process::Command::new(program);
+            c.args(words).arg(exe);
+            c
+        }
+        None => std::process::Command::new(exe),
+    }
+}
 
 /// The cdylib cargo built next to the test executable.
 pub fn library_path() -> PathBuf {

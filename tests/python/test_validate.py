@@ -16,11 +16,12 @@ DAQ_FILE = "AeroDAQ.fmu"
 LOOP_NAMES = [cosim.PLANT_FILE, cosim.CONTROLLER_FILE]
 NAMES = LOOP_NAMES + [DAQ_FILE]
 
-# Per FMI version: the subfolder of fmu_dir, fmiVersion, and the platform folders of the two
-# binaries (FMI 2.0 §2.3 names them linux64/win64, FMI 3.0 §2.5.1.1 by platform tuple).
+# Per FMI version: the subfolder of fmu_dir, fmiVersion, and the platform folders of the three
+# binaries (FMI 3.0 §2.5.1.1 names them by platform tuple; FMI 2.0.4 §2.3 names x86's linux64
+# and win64, and has other platforms use FMI 3.0's tuples: aarch64-linux in both).
 VERSIONS = {
-    "fmi2": ("", "2.0", {"linux64": "so", "win64": "dll"}),
-    "fmi3": ("fmi3", "3.0", {"x86_64-linux": "so", "x86_64-windows": "dll"}),
+    "fmi2": ("", "2.0", {"linux64": "so", "win64": "dll", "aarch64-linux": "so"}),
+    "fmi3": ("fmi3", "3.0", {"x86_64-linux": "so", "x86_64-windows": "dll", "aarch64-linux": "so"}),
 }
 
 
@@ -46,8 +47,9 @@ def test_version_interfaces_and_platforms(fmu_dir, version, name):
     info = fmpy.read_model_description(path)
     assert info.fmiVersion == fmi_version
     assert info.coSimulation is not None and info.modelExchange is not None
-    # What `fmpy info` lists as the platforms (it maps x86_64-linux to linux64 and
-    # x86_64-windows to win64); the DLL itself is run under wine by tests/windows/run.sh.
+    # What `fmpy info` lists as the platforms: it maps x86_64-linux to linux64 and
+    # x86_64-windows to win64, and knows no aarch64 folder, so the ARM library is not listed.
+    # The DLL is run under wine and the ARM library under qemu by tests/platforms/run.sh.
     assert sorted(fmpy.supported_platforms(path)) == ["linux64", "win64"]
     # ... and the folders are the version's own, one library each, named by modelIdentifier.
     model_identifier = info.coSimulation.modelIdentifier
@@ -58,13 +60,14 @@ def test_version_interfaces_and_platforms(fmu_dir, version, name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_fmi3_fmus_hold_the_fmi2_libraries(fmu_dir, name):
-    """One library exports both fmi2* and fmi3*: the FMI 3.0 FMU ships the same two files."""
+    """One library exports both fmi2* and fmi3*: the FMI 3.0 FMU ships the same three files."""
     files = {}
     for version in VERSIONS:
         with zipfile.ZipFile(_path(fmu_dir, version, name)) as z:
             files[version] = [z.read(n) for n in sorted(z.namelist()) if n.startswith("binaries/")]
             assert z.read("documentation/index.html")
-    # Sorted: linux64 < win64 and x86_64-linux < x86_64-windows, so .so then .dll in both.
+    # Sorted: aarch64-linux < linux64 < win64 and aarch64-linux < x86_64-linux < x86_64-windows:
+    # the same order of platforms in both.
     assert files["fmi2"] == files["fmi3"]
 
 

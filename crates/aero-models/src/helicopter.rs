@@ -555,7 +555,8 @@ pub struct Helicopter {
     /// `coeffs.effects.any()`, decided once per parameter change, not per step.
     effects_on: bool,
     /// Step with the AVX builds `paper_step_avx`, `effects_step_avx` (`cpu::avx`, decided once
-    /// per instance; not FMU state).
+    /// per instance; not FMU state). Always false off x86-64, where no such build exists.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     avx: bool,
 }
 

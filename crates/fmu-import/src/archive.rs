@@ -16,6 +16,9 @@ pub const PLATFORM: (&str, &str) = ("linux64", ".so");
 pub const PLATFORM: (&str, &str) = ("win64", ".dll");
 #[cfg(all(target_os = "macos", target_arch = "x86_64"))]
 pub const PLATFORM: (&str, &str) = ("darwin64", ".dylib");
+/// FMI 2.0.4 §2.3: the FMI 2.0 folders are for x86; other platforms use FMI 3.0's tuples.
+#[cfg(all(target_os = "linux", target_arch = "aarch64"))]
+pub const PLATFORM: (&str, &str) = ("aarch64-linux", ".so");
 
 /// The FMI 3.0 platform tuple of this platform (`binaries/<tuple>/`).
 #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
@@ -24,6 +27,8 @@ pub const PLATFORM_TUPLE: &str = "x86_64-linux";
 pub const PLATFORM_TUPLE: &str = "x86_64-windows";
 #[cfg(all(target_os = "macos", target_arch = "x86_64"))]
 pub const PLATFORM_TUPLE: &str = "x86_64-darwin";
+#[cfg(all(target_os = "linux", target_arch = "aarch64"))]
+pub const PLATFORM_TUPLE: &str = "aarch64-linux";
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Type {

@@ -98,9 +98,10 @@ pub type FixedLogger = unsafe extern "C" fn(ComponentEnvironment, Str, Status, S
 /// variadic call with pointer and int arguments puts them where the fixed call expects them: on
 /// x86-64 System V in the same registers (the 6th in r9; the %al the caller sets is ignored by
 /// a non-variadic callee), on Win64 the first four in rcx/rdx/r8/r9 and the 5th and 6th in the
-/// same stack slots above the shadow space, for variadic and fixed calls alike. A logger must
-/// not read the 6th argument unless the format is "%s".
-#[cfg(target_arch = "x86_64")]
+/// same stack slots above the shadow space, for variadic and fixed calls alike; on AArch64 Linux
+/// (AAPCS64, not Apple's variant, which puts variadic arguments on the stack) in x0..x5 for both.
+/// A logger must not read the 6th argument unless the format is "%s".
+#[cfg(any(target_arch = "x86_64", all(target_arch = "aarch64", target_os = "linux")))]
 pub fn logger(f: FixedLogger) -> CallbackLogger {
     // SAFETY: see above; both are C functions of the same first five arguments.
     unsafe { std::mem::transmute::<FixedLogger, CallbackLogger>(f) }

@@ -23,7 +23,7 @@
 //!
 //! Deliberately NOT built on this crate, so that a mistake here cannot hide a mistake in the
 //! exporter: `tests/fmi-rs` (the third-party `fmi` crate's own bindings and loader),
-//! `tests/windows/loader.c` (a C importer compiled against the headers, run under wine) and the
+//! `tests/platforms/loader.c` (a C importer, run under wine and qemu) and the
 //! Python checks of `experiment/` (fmpy). They are independent checks of the same C ABI.
 
 pub mod fmi2;

@@ -1,6 +1,6 @@
 //! The platform's loader, the only platform-specific part of the importer: a shared library
 //! opened by path and its symbols looked up by name, as any FMI importer does it (dlopen and
-//! dlsym on Unix, LoadLibraryA and GetProcAddress on Windows, where tests/windows/rust-tests.sh
+//! dlsym on Unix, LoadLibraryA and GetProcAddress on Windows, where tests/platforms/rust-tests.sh
 //! runs the tests under wine on the DLL).
 
 use std::ffi::{CString, c_void};

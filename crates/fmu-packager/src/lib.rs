@@ -31,14 +31,43 @@ pub struct Platform {
     /// The folder under `binaries/` in FMI 2.0 and in FMI 3.0 (the platform tuple).
     pub folders: [&'static str; 2],
     pub extension: &'static str,
-    /// The first bytes of a library of this platform.
-    pub magic: &'static [u8],
+    /// The file format and the processor its libraries are built for.
+    pub machine: Machine,
+}
+
+/// A library's file format and the processor it runs on, as its header says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Machine {
+    /// ELF, little-endian, 64-bit, with this `e_machine`.
+    Elf(u16),
+    /// PE (a DLL), 64-bit, with this COFF `Machine`.
+    Pe(u16),
+}
+
+impl Machine {
+    /// What the first bytes of a library say it is; None for neither format.
+    pub fn of(bytes: &[u8]) -> Option<Machine> {
+        let u16_at = |i: usize| bytes.get(i..i + 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
+        if bytes.starts_with(b"\x7fELF") {
+            // EI_CLASS 2 (64-bit), EI_DATA 1 (little-endian); e_machine at 18.
+            return (bytes.get(4..6) == Some(&[2, 1][..])).then(|| u16_at(18)).flatten().map(Machine::Elf);
+        }
+        if bytes.starts_with(b"MZ") {
+            // The PE header's offset at 0x3c; "PE\0\0", then the COFF header's Machine.
+            let pe = bytes.get(0x3c..0x40).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)?;
+            return (bytes.get(pe..pe + 4) == Some(&b"PE\0\0"[..])).then(|| u16_at(pe + 4)).flatten().map(Machine::Pe);
+        }
+        None
+    }
 }
 
 /// x86-64 Linux: `linux64` in FMI 2.0, `x86_64-linux` in FMI 3.0.
-pub const LINUX_X86_64: Platform = Platform { folders: ["linux64", "x86_64-linux"], extension: "so", magic: b"\x7fELF" };
+pub const LINUX_X86_64: Platform = Platform { folders: ["linux64", "x86_64-linux"], extension: "so", machine: Machine::Elf(62) };
 /// x86-64 Windows: `win64` in FMI 2.0, `x86_64-windows` in FMI 3.0.
-pub const WINDOWS_X86_64: Platform = Platform { folders: ["win64", "x86_64-windows"], extension: "dll", magic: b"MZ" };
+pub const WINDOWS_X86_64: Platform = Platform { folders: ["win64", "x86_64-windows"], extension: "dll", machine: Machine::Pe(0x8664) };
+/// 64-bit ARM Linux: `aarch64-linux` in both versions. FMI 2.0.4 §2.3 names folders for x86
+/// only (`linux64` is 64-bit x86) and has other platforms use the FMI 3.0 platform tuples.
+pub const LINUX_AARCH64: Platform = Platform { folders: ["aarch64-linux", "aarch64-linux"], extension: "so", machine: Machine::Elf(183) };
 
 /// The FMI version of an FMU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,8 +112,10 @@ impl Binary {
     pub fn read(platform: &'static Platform, path: &Path, how: &str) -> Result<Binary, String> {
         let name = platform.folders[1];
         let bytes = std::fs::read(path).map_err(|e| format!("cannot read the {name} library {}: {e} (build it with `{how}`); no FMU is written without it", path.display()))?;
-        if !bytes.starts_with(platform.magic) {
-            return Err(format!("{} is not a {name} library (it does not start with {:?})", path.display(), platform.magic));
+        let found = Machine::of(&bytes);
+        if found != Some(platform.machine) {
+            let found = found.map_or("neither an ELF nor a PE library".to_string(), |m| format!("{m:?}"));
+            return Err(format!("{} is not a library for {name} ({:?}): its header says {found}", path.display(), platform.machine));
         }
         Ok(Binary { platform, bytes })
     }
@@ -149,5 +180,71 @@ impl Package<'_> {
             written.push((info, bytes));
         }
         Ok(written)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The first bytes of a 64-bit little-endian ELF for `machine`, as a linker writes them.
+    fn elf(machine: u16) -> Vec<u8> {
+        let mut b = vec![0u8; 64];
+        b[..4].copy_from_slice(b"\x7fELF");
+        (b[4], b[5], b[6]) = (2, 1, 1); // ELFCLASS64, ELFDATA2LSB, EV_CURRENT
+        b[16] = 3; // ET_DYN
+        b[18..20].copy_from_slice(&machine.to_le_bytes());
+        b
+    }
+
+    /// A DLL's DOS stub pointing at a PE header for `machine`.
+    fn pe(machine: u16) -> Vec<u8> {
+        let mut b = vec![0u8; 0x100];
+        b[..2].copy_from_slice(b"MZ");
+        b[0x3c..0x40].copy_from_slice(&0x80u32.to_le_bytes());
+        b[0x80..0x84].copy_from_slice(b"PE\0\0");
+        b[0x84..0x86].copy_from_slice(&machine.to_le_bytes());
+        b
+    }
+
+    fn read(platform: &'static Platform, bytes: &[u8], name: &str) -> Result<Binary, String> {
+        let path = std::env::temp_dir().join(format!("fmu-packager-{}-{name}", std::process::id()));
+        std::fs::write(&path, bytes).unwrap();
+        let r = Binary::read(platform, &path, "cargo build");
+        std::fs::remove_file(&path).unwrap();
+        r
+    }
+
+    #[test]
+    fn a_library_is_taken_only_for_the_processor_of_its_platform() {
+        assert_eq!(Machine::of(&elf(183)), Some(Machine::Elf(183)));
+        assert_eq!(Machine::of(&pe(0x8664)), Some(Machine::Pe(0x8664)));
+        assert!(read(&LINUX_AARCH64, &elf(183), "arm").is_ok());
+        assert!(read(&LINUX_X86_64, &elf(62), "x86").is_ok());
+        assert!(read(&WINDOWS_X86_64, &pe(0x8664), "win").is_ok());
+        // The x86-64 library where the aarch64 one belongs, and the reverse.
+        let e = read(&LINUX_AARCH64, &elf(62), "x86-as-arm").err().unwrap();
+        assert!(e.contains("is not a library for aarch64-linux") && e.contains("Elf(62)"), "{e}");
+        assert!(read(&LINUX_X86_64, &elf(183), "arm-as-x86").is_err());
+        // A 32-bit ELF, a big-endian one, a 32-bit ARM DLL, a DLL for Linux, a text file.
+        let mut elf32 = elf(183);
+        elf32[4] = 1;
+        assert!(read(&LINUX_AARCH64, &elf32, "elf32").is_err());
+        let mut big = elf(183);
+        big[5] = 2;
+        assert!(read(&LINUX_AARCH64, &big, "big").is_err());
+        assert!(read(&WINDOWS_X86_64, &pe(0x1c4), "arm-dll").is_err());
+        assert!(read(&LINUX_AARCH64, &pe(0x8664), "dll").is_err());
+        let e = read(&LINUX_AARCH64, b"not a library", "text").err().unwrap();
+        assert!(e.contains("neither an ELF nor a PE"), "{e}");
+        // Truncated headers are refused, not read past their end.
+        assert_eq!(Machine::of(&elf(183)[..10]), None);
+        assert_eq!(Machine::of(&pe(0x8664)[..0x82]), None);
+    }
+
+    #[test]
+    fn a_missing_library_says_how_to_build_it() {
+        let e = Binary::read(&LINUX_AARCH64, Path::new("/nonexistent/libx.so"), "cargo build --target aarch64-unknown-linux-gnu").err().unwrap();
+        assert!(e.contains("aarch64-linux library /nonexistent/libx.so") && e.contains("cargo build --target aarch64-unknown-linux-gnu") && e.contains("no FMU is written"), "{e}");
     }
 }

@@ -1,50 +1,68 @@
 #!/usr/bin/env bash
-# Sets up the x86_64-pc-windows-gnu cross toolchain in the build tree (cached; a second run only
-# checks that it still works):
+# Sets up the cross toolchains of the FMUs' other platforms in the build tree (cached; a second
+# run only checks that they still work):
 #   * Debian 12's rustc-web, cargo-web and rust-web-src $RUST_UPSTREAM (bookworm-security), with
 #     the libraries they need that the system lacks (libLLVM, libgit2, ...), downloaded with apt
 #     and unpacked with dpkg -x into $dir/root -- nothing of Rust is installed system-wide.
 #     rustup's compiler cannot be used: -Zbuild-std needs the std sources of exactly the
-#     compiler's version, and rustup cannot download targets here.
-#   * gcc-mingw-w64-x86-64 (the linker) and, unless --no-wine, wine64 (to run the tests),
+#     compiler's version, and rustup cannot download targets here. One compiler serves every
+#     target.
+#   * per target, its linker from Debian's packages, and with --run what runs its programs here:
+#       windows  x86_64-pc-windows-gnu      gcc-mingw-w64-x86-64          (--run: wine64)
+#       aarch64  aarch64-unknown-linux-gnu  gcc-aarch64-linux-gnu,        (--run: qemu-user)
+#                                           libc6-dev-arm64-cross
 #     installed with apt-get (root needed only when they are missing).
 # Writes wrappers $dir/bin/{cargo,rustc,rustdoc}: $dir/bin/cargo is Debian's cargo with
-# RUSTC/RUSTDOC pointing at the unpacked 1.96, RUSTC_BOOTSTRAP=1 (for -Zbuild-std) and the
-# mingw linker set for x86_64-pc-windows-gnu, e.g.
-#   target/windows-toolchain/bin/cargo build --release -Zbuild-std=std,panic_abort \
-#       --target x86_64-pc-windows-gnu --target-dir target/win64 -p aero-fmu
-# Fails, naming what is missing, when anything cannot be set up.
+# RUSTC/RUSTDOC pointing at the unpacked 1.96, RUSTC_BOOTSTRAP=1 (for -Zbuild-std) and each
+# target's linker set, e.g.
+#   target/cross-toolchain/bin/cargo build --release -Zbuild-std=std,panic_abort \
+#       --target aarch64-unknown-linux-gnu --target-dir target/aarch64 -p aero-fmu
+# Usage: build/cross-toolchain.sh [--run] TARGET...   (TARGET: windows, aarch64)
+# Fails, naming the package, when anything cannot be set up.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-dir="${AERO_WINDOWS_TOOLCHAIN:-$root/target/windows-toolchain}"
+dir="${AERO_CROSS_TOOLCHAIN:-$root/target/cross-toolchain}"
 RUST_UPSTREAM=1.96.0
-with_wine=1
+run=0
+targets=()
 for a in "$@"; do
     case "$a" in
-        --no-wine) with_wine=0 ;;
-        *) echo "windows-toolchain.sh: unknown option $a (options: --no-wine)" >&2; exit 2 ;;
+        --run) run=1 ;;
+        windows | aarch64) targets+=("$a") ;;
+        *) echo "cross-toolchain.sh: unknown argument $a (usage: build/cross-toolchain.sh [--run] windows|aarch64...)" >&2; exit 2 ;;
     esac
 done
-log() { echo "windows-toolchain: $*" >&2; }
+((${#targets[@]})) || { echo "cross-toolchain.sh: name a target (windows, aarch64)" >&2; exit 2; }
+log() { echo "cross-toolchain: $*" >&2; }
 die() { log "ERROR: $*"; exit 1; }
 installed() { [[ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" == "install ok installed" ]]; }
 updated=0
 apt_update_once() { if ((!updated)); then log "apt-get update"; apt-get update -q >/dev/null || die "apt-get update failed"; updated=1; fi; }
 export DEBIAN_FRONTEND=noninteractive
 
-# --- 1. system packages: the mingw linker, wine64 for the tests ---------------------------------
-system=(gcc-mingw-w64-x86-64)
-((with_wine)) && system+=(wine64)
+# --- 1. system packages: each target's linker, and what runs its programs ------------------------
+# "package:file it must provide" for each target; the runner's only with --run.
+system=()
+for t in "${targets[@]}"; do
+    case "$t" in
+        windows) system+=(gcc-mingw-w64-x86-64:/usr/bin/x86_64-w64-mingw32-gcc)
+                 ((run)) && system+=(wine64:/usr/lib/wine/wine64) ;;
+        aarch64) system+=(gcc-aarch64-linux-gnu:/usr/bin/aarch64-linux-gnu-gcc
+                          libc6-dev-arm64-cross:/usr/aarch64-linux-gnu/lib/libc.so)
+                 ((run)) && system+=(qemu-user:/usr/bin/qemu-aarch64) ;;
+    esac
+done
 missing=()
-for p in "${system[@]}"; do installed "$p" || missing+=("$p"); done
+for p in "${system[@]}"; do installed "${p%%:*}" || missing+=("${p%%:*}"); done
 if ((${#missing[@]})); then
     [[ $(id -u) == 0 ]] || die "Debian packages ${missing[*]} are missing and installing them needs root (apt-get install ${missing[*]})"
     apt_update_once
     log "apt-get install ${missing[*]}"
     apt-get install -y -q --no-install-recommends "${missing[@]}" >/dev/null || die "apt-get install ${missing[*]} failed"
 fi
-command -v x86_64-w64-mingw32-gcc >/dev/null || die "x86_64-w64-mingw32-gcc not found after installing gcc-mingw-w64-x86-64"
-if ((with_wine)); then [[ -x /usr/lib/wine/wine64 ]] || die "/usr/lib/wine/wine64 not found after installing wine64"; fi
+for p in "${system[@]}"; do
+    [[ -e ${p#*:} ]] || die "${p#*:} not found after installing ${p%%:*}"
+done
 
 # --- 2. Rust 1.96 with its std sources, unpacked into $dir ----------------------------------
 works() {
@@ -100,7 +118,7 @@ missing_libs="$(LD_LIBRARY_PATH="$lib" ldd "$dir/root/usr/bin/rustc" "$dir/root/
 for tool in rustc rustdoc cargo; do
     {
         echo '#!/bin/sh'
-        echo "# Debian's $tool $version unpacked by build/windows-toolchain.sh."
+        echo "# Debian's $tool $version unpacked by build/cross-toolchain.sh."
         echo 'd="$(cd "$(dirname "$0")/.." && pwd)"'
         echo 'export LD_LIBRARY_PATH="$d/root/usr/lib/x86_64-linux-gnu${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"'
         if [[ $tool == cargo ]]; then
@@ -109,6 +127,7 @@ for tool in rustc rustdoc cargo; do
             echo 'export RUSTC="$d/bin/rustc" RUSTDOC="$d/bin/rustdoc"'
             echo 'export RUSTC_BOOTSTRAP=1   # -Zbuild-std on a stable compiler'
             echo 'export CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER="${CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER:-x86_64-w64-mingw32-gcc}"'
+            echo 'export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER="${CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER:-aarch64-linux-gnu-gcc}"'
         fi
         echo "exec \"\$d/root/usr/bin/$tool\" \"\$@\""
     } >"$dir/bin/$tool"

@@ -1,10 +1,10 @@
-# Sourced, not run: `source tests/windows/wine-env.sh; wine_prefix DIR` makes DIR a wine prefix
+# Sourced, not run: `source tests/platforms/wine-env.sh; wine_prefix DIR` makes DIR a wine prefix
 # in which Rust-built Windows programs run, and exports the environment that selects it; then
 # "$WINE" prog.exe runs one. Idempotent: wineboot only when DIR has no prefix yet, the
 # stand-in rebuilt only when its source changed.
 #
 # The stand-in: wine 8 (Debian 12) has no bcryptprimitives.dll, whose ProcessPrng Rust's std
-# imports, so a test-only one (tests/windows/bcryptprimitives.c) goes into the prefix's
+# imports, so a test-only one (tests/platforms/bcryptprimitives.c) goes into the prefix's
 # system32 -- never into a package.
 WINE=/usr/lib/wine/wine64
 WINESERVER=/usr/lib/wine/wineserver64
@@ -13,7 +13,7 @@ wine_prefix() {
     local dir="$1" src
     src="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/bcryptprimitives.c"
     export WINEPREFIX="$dir" WINEDEBUG=-all WINEDLLOVERRIDES="mscoree,mshtml="
-    [[ -x $WINE ]] || { echo "wine_prefix: $WINE not found (build/windows-toolchain.sh installs wine64)" >&2; return 1; }
+    [[ -x $WINE ]] || { echo "wine_prefix: $WINE not found (build/cross-toolchain.sh --run windows installs wine64)" >&2; return 1; }
     if [[ ! -f $dir/system.reg ]]; then
         mkdir -p "$dir"
         "$WINE" wineboot --init >/dev/null 2>&1

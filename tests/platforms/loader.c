@@ -1,7 +1,9 @@
-/* A minimal FMI 2.0 co-simulation master, one source for Windows (mingw, LoadLibrary) and Linux
- * (gcc, dlopen). It loads each model's binary from an unzipped .fmu by its standard path
- * (binaries/win64/<id>.dll or binaries/linux64/<id>.so), instantiates by the GUID of the
- * unzipped modelDescription.xml, and runs the paper's closed loop in the main job's exchange
+/* A minimal FMI 2.0 and 3.0 co-simulation master, one source for Windows (mingw, LoadLibrary) and
+ * Linux on x86-64 and aarch64 (gcc, dlopen). It loads each model's binary from an unzipped .fmu
+ * by its standard path (FMI 2.0: binaries/win64/<id>.dll, binaries/linux64/<id>.so,
+ * binaries/aarch64-linux/<id>.so; FMI 3.0: binaries/x86_64-windows, x86_64-linux,
+ * aarch64-linux), speaks the version of its modelDescription.xml (fmiVersion), instantiates by
+ * its GUID or instantiationToken, and runs the paper's closed loop in the main job's exchange
  * order (read plant x -> set controller x -> read u -> set plant u -> doStep controller, plant),
  * as runner/src/closed_loop.rs does. Every double is written as the 16 hex digits of its bit
  * pattern, so no printf difference between msvcrt and glibc can hide or fake a difference.
@@ -14,16 +16,20 @@
  * deserialized states and runs the second half again, checking that it gives the same bits.
  * resume: instantiates and initializes, then sets both states from STATE_PREFIX.* (written by
  * either platform) and runs the second half only, writing those rows.
- * Exit status 0 only when every fmi2 call returned fmi2OK and the round trip was bit-identical.
+ * Exit status 0 only when every call returned OK and the round trip was bit-identical.
+ * Built with -ffp-contract=off: the master computes only the step's time, and no compiler may fuse
+ * its multiply and add on one platform and not on another.
  */
 #include <stdarg.h>
+#include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #ifdef _WIN32
 #include <windows.h>
-#define PLATFORM "win64"
+#define PLATFORM2 "win64"
+#define PLATFORM3 "x86_64-windows"
 #define LIBEXT ".dll"
 typedef HMODULE lib_t;
 static lib_t lib_open(const char *path) {
@@ -41,7 +47,16 @@ static const char *lib_error(void) {
 }
 #else
 #include <dlfcn.h>
-#define PLATFORM "linux64"
+#if defined(__aarch64__)
+/* FMI 2.0.4 §2.3: the FMI 2.0 folders name x86 only; other platforms use FMI 3.0's tuples. */
+#define PLATFORM2 "aarch64-linux"
+#define PLATFORM3 "aarch64-linux"
+#elif defined(__x86_64__)
+#define PLATFORM2 "linux64"
+#define PLATFORM3 "x86_64-linux"
+#else
+#error "an x86-64 or aarch64 Linux master"
+#endif
 #define LIBEXT ".so"
 typedef void *lib_t;
 static lib_t lib_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
@@ -64,20 +79,36 @@ typedef struct {
     void *componentEnvironment;
 } fmi2CallbackFunctions;
 
+typedef void *fmi3Instance;
+typedef void *fmi3FMUState;
+typedef int fmi3Status;
+
 typedef struct {
     const char *dir;
+    int v3; /* FMI 3.0, else FMI 2.0 */
     char id[256], guid[256], xml_path[4096];
     char *xml;
     lib_t lib;
-    fmi2Component (*instantiate)(const char *, int, const char *, const char *, const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
+    struct {
+        fmi2Component (*instantiate)(const char *, int, const char *, const char *, const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
+        fmi2Status (*setup_experiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
+        fmi2Status (*enter_init)(fmi2Component);
+        fmi2Status (*get_real)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Real *);
+        fmi2Status (*set_real)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Real *);
+        fmi2Status (*do_step)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
+    } f2;
+    struct {
+        fmi3Instance (*instantiate)(const char *, const char *, const char *, bool, bool, bool, bool, const fmi2ValueReference *, size_t, void *,
+                                    void (*)(void *, fmi3Status, const char *, const char *), void *);
+        fmi3Status (*enter_init)(fmi3Instance, bool, double, double, bool, double);
+        fmi3Status (*get_float64)(fmi3Instance, const fmi2ValueReference *, size_t, double *, size_t);
+        fmi3Status (*set_float64)(fmi3Instance, const fmi2ValueReference *, size_t, const double *, size_t);
+        fmi3Status (*do_step)(fmi3Instance, double, double, bool, bool *, bool *, bool *, double *);
+    } f3;
+    /* The same signature in both versions (an fmi3Status is an int, an fmi3Byte a byte). */
     void (*free_instance)(fmi2Component);
-    fmi2Status (*setup_experiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
-    fmi2Status (*enter_init)(fmi2Component);
     fmi2Status (*exit_init)(fmi2Component);
     fmi2Status (*terminate)(fmi2Component);
-    fmi2Status (*get_real)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Real *);
-    fmi2Status (*set_real)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Real *);
-    fmi2Status (*do_step)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
     fmi2Status (*get_state)(fmi2Component, fmi2FMUstate *);
     fmi2Status (*set_state)(fmi2Component, fmi2FMUstate);
     fmi2Status (*free_state)(fmi2Component, fmi2FMUstate *);
@@ -105,6 +136,11 @@ static void logger(void *env, const char *name, fmi2Status status, const char *c
     vfprintf(stderr, msg, ap);
     fprintf(stderr, "\n");
     va_end(ap);
+}
+
+static void log_message(void *env, fmi3Status status, const char *category, const char *msg) {
+    (void)env;
+    fprintf(stderr, "[%d %s] %s\n", status, category ? category : "?", msg ? msg : "");
 }
 
 static char *read_file(const char *path, size_t *len) {
@@ -147,11 +183,11 @@ static int attribute(const char *from, const char *attr, char *out, size_t size)
 static fmi2ValueReference vr(const Fmu *m, const char *name) {
     char key[300], value[64];
     const char *p;
-    snprintf(key, sizeof key, "<ScalarVariable name=\"%s\"", name);
+    snprintf(key, sizeof key, m->v3 ? "<Float64 name=\"%s\"" : "<ScalarVariable name=\"%s\"", name);
     p = strstr(m->xml, key);
     if (!p || !attribute(p, "valueReference", value, sizeof value)) die("%s: no variable %s", m->xml_path, name);
-    /* Reals only in this master. */
-    {
+    /* Reals only in this master (FMI 3.0: the element is the type). */
+    if (!m->v3) {
         const char *close = strstr(p, "</ScalarVariable>"), *real = strstr(p, "<Real");
         if (!real || (close && real > close)) die("%s: %s is not a Real", m->xml_path, name);
     }
@@ -165,34 +201,67 @@ static void *need(Fmu *m, const char *name) {
 }
 
 static void load(Fmu *m, const char *dir) {
-    char lib_path[4096];
-    const char *cs;
+    char lib_path[4096], version[16];
+    const char *cs, *root, *f;
     m->dir = dir;
     snprintf(m->xml_path, sizeof m->xml_path, "%s/modelDescription.xml", dir);
     m->xml = read_file(m->xml_path, NULL);
     if (!m->xml) die("cannot read %s", m->xml_path);
-    if (!attribute(strstr(m->xml, "<fmiModelDescription"), "guid", m->guid, sizeof m->guid)) die("%s: no guid", m->xml_path);
+    root = strstr(m->xml, "<fmiModelDescription");
+    if (!root || !attribute(root, "fmiVersion", version, sizeof version)) die("%s: no fmiVersion", m->xml_path);
+    m->v3 = version[0] == '3';
+    if (!attribute(root, m->v3 ? "instantiationToken" : "guid", m->guid, sizeof m->guid)) die("%s: no GUID or instantiationToken", m->xml_path);
     cs = strstr(m->xml, "<CoSimulation");
     if (!cs || !attribute(cs, "modelIdentifier", m->id, sizeof m->id)) die("%s: no CoSimulation modelIdentifier", m->xml_path);
-    snprintf(lib_path, sizeof lib_path, "%s/binaries/" PLATFORM "/%s" LIBEXT, dir, m->id);
+    snprintf(lib_path, sizeof lib_path, "%s/binaries/%s/%s" LIBEXT, dir, m->v3 ? PLATFORM3 : PLATFORM2, m->id);
     m->lib = lib_open(lib_path);
     if (!m->lib) die("cannot load %s: %s", lib_path, lib_error());
-    *(void **)&m->instantiate = need(m, "fmi2Instantiate");
-    *(void **)&m->free_instance = need(m, "fmi2FreeInstance");
-    *(void **)&m->setup_experiment = need(m, "fmi2SetupExperiment");
-    *(void **)&m->enter_init = need(m, "fmi2EnterInitializationMode");
-    *(void **)&m->exit_init = need(m, "fmi2ExitInitializationMode");
-    *(void **)&m->terminate = need(m, "fmi2Terminate");
-    *(void **)&m->get_real = need(m, "fmi2GetReal");
-    *(void **)&m->set_real = need(m, "fmi2SetReal");
-    *(void **)&m->do_step = need(m, "fmi2DoStep");
-    *(void **)&m->get_state = need(m, "fmi2GetFMUstate");
-    *(void **)&m->set_state = need(m, "fmi2SetFMUstate");
-    *(void **)&m->free_state = need(m, "fmi2FreeFMUstate");
-    *(void **)&m->state_size = need(m, "fmi2SerializedFMUstateSize");
-    *(void **)&m->serialize = need(m, "fmi2SerializeFMUstate");
-    *(void **)&m->deserialize = need(m, "fmi2DeSerializeFMUstate");
+    f = m->v3 ? "fmi3" : "fmi2";
+#define NEED(field, name) do { char n_[64]; snprintf(n_, sizeof n_, "%s%s", f, name); *(void **)&m->field = need(m, n_); } while (0)
+    if (m->v3) {
+        *(void **)&m->f3.instantiate = need(m, "fmi3InstantiateCoSimulation");
+        *(void **)&m->f3.enter_init = need(m, "fmi3EnterInitializationMode");
+        *(void **)&m->f3.get_float64 = need(m, "fmi3GetFloat64");
+        *(void **)&m->f3.set_float64 = need(m, "fmi3SetFloat64");
+        *(void **)&m->f3.do_step = need(m, "fmi3DoStep");
+    } else {
+        *(void **)&m->f2.instantiate = need(m, "fmi2Instantiate");
+        *(void **)&m->f2.setup_experiment = need(m, "fmi2SetupExperiment");
+        *(void **)&m->f2.enter_init = need(m, "fmi2EnterInitializationMode");
+        *(void **)&m->f2.get_real = need(m, "fmi2GetReal");
+        *(void **)&m->f2.set_real = need(m, "fmi2SetReal");
+        *(void **)&m->f2.do_step = need(m, "fmi2DoStep");
+    }
+    NEED(free_instance, "FreeInstance");
+    NEED(exit_init, "ExitInitializationMode");
+    NEED(terminate, "Terminate");
+    NEED(get_state, m->v3 ? "GetFMUState" : "GetFMUstate");
+    NEED(set_state, m->v3 ? "SetFMUState" : "SetFMUstate");
+    NEED(free_state, m->v3 ? "FreeFMUState" : "FreeFMUstate");
+    NEED(state_size, m->v3 ? "SerializedFMUStateSize" : "SerializedFMUstateSize");
+    NEED(serialize, m->v3 ? "SerializeFMUState" : "SerializeFMUstate");
+    NEED(deserialize, m->v3 ? "DeserializeFMUState" : "DeSerializeFMUstate");
+#undef NEED
     *(void **)&m->caught_panics = lib_sym(m->lib, "fmu_core_caught_panics"); /* optional */
+}
+
+/* The calls whose signatures differ between the versions. */
+static fmi2Status get_real(const Fmu *m, fmi2Component c, const fmi2ValueReference *vrs, size_t n, double *x) {
+    return m->v3 ? m->f3.get_float64(c, vrs, n, x, n) : m->f2.get_real(c, vrs, n, x);
+}
+
+static fmi2Status set_real(const Fmu *m, fmi2Component c, const fmi2ValueReference *vrs, size_t n, const double *x) {
+    return m->v3 ? m->f3.set_float64(c, vrs, n, x, n) : m->f2.set_real(c, vrs, n, x);
+}
+
+static fmi2Status do_step(const Fmu *m, fmi2Component c, double t, double h) {
+    bool event = false, terminate = false, early = false;
+    double last = 0.0;
+    fmi2Status s;
+    if (!m->v3) return m->f2.do_step(c, t, h, 1);
+    s = m->f3.do_step(c, t, h, true, &event, &terminate, &early, &last);
+    if (s == 0 && (event || terminate || early)) die("fmi3DoStep(%s) at t = %g: event %d, terminate %d, early return %d", m->id, t, event, terminate, early);
+    return s;
 }
 
 #define OK(call) do { fmi2Status s_ = (call); if (s_ != 0) die("%s returned status %d (line %d)", #call, s_, __LINE__); } while (0)
@@ -202,12 +271,18 @@ static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL
 static fmi2Component start(Fmu *m, const char *name, const fmi2ValueReference *vrs, const fmi2Real *values, size_t n) {
     char uri[4200];
     fmi2Component c;
-    snprintf(uri, sizeof uri, "file:///%s/resources", m->dir[0] == '/' ? m->dir + 1 : m->dir);
-    c = m->instantiate(name, 1 /* fmi2CoSimulation */, m->guid, uri, &callbacks, 0, 0);
-    if (!c) die("fmi2Instantiate(%s) returned NULL", m->id);
-    OK(m->setup_experiment(c, 0, 0.0, 0.0, 0, 0.0));
-    if (n) OK(m->set_real(c, vrs, n, values));
-    OK(m->enter_init(c));
+    if (m->v3) {
+        /* FMI 3.0: the resources' native path, with its separator at the end. */
+        snprintf(uri, sizeof uri, "%s/resources/", m->dir);
+        c = m->f3.instantiate(name, m->guid, uri, false, false, false, false, NULL, 0, NULL, log_message, NULL);
+    } else {
+        snprintf(uri, sizeof uri, "file:///%s/resources", m->dir[0] == '/' ? m->dir + 1 : m->dir);
+        c = m->f2.instantiate(name, 1 /* fmi2CoSimulation */, m->guid, uri, &callbacks, 0, 0);
+    }
+    if (!c) die("instantiating %s returned NULL", m->id);
+    if (!m->v3) OK(m->f2.setup_experiment(c, 0, 0.0, 0.0, 0, 0.0));
+    if (n) OK(set_real(m, c, vrs, n, values));
+    OK(m->v3 ? m->f3.enter_init(c, false, 0.0, 0.0, false, 0.0) : m->f2.enter_init(c));
     OK(m->exit_init(c));
     return c;
 }
@@ -238,9 +313,9 @@ static size_t run_steps(Loop *L, size_t k0, double *rows, size_t *mid_k, fmi2FMU
             OK(L->p->get_state(L->pi, &mid_state[0]));
             OK(L->c->get_state(L->ci, &mid_state[1]));
         }
-        OK(L->p->get_real(L->pi, L->x_out, NX, x));
-        OK(L->c->set_real(L->ci, L->x_in, NX, x));
-        OK(L->c->get_real(L->ci, L->u_out, NC, u));
+        OK(get_real(L->p, L->pi, L->x_out, NX, x));
+        OK(set_real(L->c, L->ci, L->x_in, NX, x));
+        OK(get_real(L->c, L->ci, L->u_out, NC, u));
         if (k % L->every == 0 || k == L->n) {
             double *row = rows + r * WIDTH;
             row[0] = t;
@@ -248,10 +323,10 @@ static size_t run_steps(Loop *L, size_t k0, double *rows, size_t *mid_k, fmi2FMU
             memcpy(row + 1 + NX, u, sizeof u);
             r++;
         }
-        OK(L->p->set_real(L->pi, L->u_in, 2, u));
+        OK(set_real(L->p, L->pi, L->u_in, 2, u));
         if (k == L->n) break;
-        OK(L->c->do_step(L->ci, t, L->h, 1));
-        OK(L->p->do_step(L->pi, t, L->h, 1));
+        OK(do_step(L->c, L->ci, t, L->h));
+        OK(do_step(L->p, L->pi, t, L->h));
     }
     return r;
 }
@@ -311,6 +386,7 @@ int main(int argc, char **argv) {
 
     load(&plant, argv[2]);
     load(&ctrl, argv[3]);
+    if (plant.v3 != ctrl.v3) die("the plant and the controller are of different FMI versions");
     L.p = &plant;
     L.c = &ctrl;
     for (i = 0; i < NX; i++) L.x_out[i] = vr(&plant, PLANT_OUT[i]);
@@ -325,7 +401,7 @@ int main(int argc, char **argv) {
     nrows = L.n / L.every + 2;
     rows = calloc(nrows * WIDTH, sizeof(double));
     /* The main job's order: the plant first, then the controller with l1 = l2 = l set before
-     * fmi2EnterInitializationMode. */
+     * fmiXEnterInitializationMode. */
     L.pi = start(&plant, "plant", NULL, NULL, 0);
     L.ci = start(&ctrl, "controller", lvr, lval, 2);
 
