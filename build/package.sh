@@ -28,6 +28,8 @@ done
 win="$root/target/win64/x86_64-pc-windows-gnu/release"
 arm="$root/target/aarch64/aarch64-unknown-linux-gnu/release"
 "$root/target/release/aero-fmu-package" --win-lib "$win/aero_fmu.dll" --aarch64-lib "$arm/libaero_fmu.so" "$@"
+# docs/variables/<model>.md, from the same variable tables (committed: a test fails when stale).
+"$root/target/release/aero-fmu-variables"
 for e in "${examples[@]}"; do
     "$root/target/release/examples/package-$e" --win-lib "$win/${e//-/_}.dll" --aarch64-lib "$arm/lib${e//-/_}.so" --out "$root/target/fmu/examples"
 done

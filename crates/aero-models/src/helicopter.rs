@@ -633,8 +633,7 @@ impl Helicopter {
 
     /// `paper_step` compiled for AVX, to the same bits: the SSE2 build spends about a third of
     /// the step's instructions on register copies that the three-operand forms do without
-    /// (582 instructions a step, 229 of them movapd). With the bookkeeping of the same change
-    /// (README, Performance) the `.so`'s loop went from 97.8 to 91.8 ns.
+    /// (docs/performance.md has the measurements).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     fn paper_step_avx(&mut self, h: f64) -> Result<(), StepFailure> {
