@@ -1,7 +1,7 @@
 //! The FMI 3.0 counterpart of tests/random_calls.rs: random sequences of calls to the exported
 //! fmi3* functions of the real shared library (dlopen), with random and hostile arguments (NULL
 //! pointers, unknown value references, NaN/Inf/huge values, nValues that do not match, absurd
-//! times and step sizes, garbage state bytes), on both models and both interfaces.
+//! times and step sizes, garbage state bytes), on the three models and both interfaces.
 //!
 //! Each call is held against the driver's shadow of the standard's state machine, the table of
 //! tests/common/fmi3_states.rs (§2.3, §3.2, §4.2 of FMI 3.0) with the transitions of the same
@@ -183,7 +183,7 @@ fn value() -> impl Strategy<Value = f64> {
     prop_oneof![12 => -1.0..1.0f64, 1 => real()]
 }
 
-/// Mostly the low references (inputs, states) of both models, the ones FMI 3.0 adds outside the
+/// Mostly the low references (inputs, states) of the models, the ones FMI 3.0 adds outside the
 /// tables (the clock 1000, time 1001, event indicators 1002..), and unknown ones.
 fn vr() -> impl Strategy<Value = u32> {
     prop_oneof![6 => 0..6u32, 6 => 0..110u32, 2 => 1000..1005u32, 1 => Just(u32::MAX), 1 => 110..100_000u32]
@@ -276,7 +276,7 @@ struct Shadow {
     samples: Option<Samples>,
 }
 
-/// The sample clock's ticks as the instance has them (src/model.rs `SampleSchedule`, written
+/// The sample clock's ticks as the instance has them (crates/fmu-core/src/model.rs `SampleSchedule`, written
 /// again from its documentation): sample k is due at t0 + k·period; `index` is the last taken;
 /// the clock may be activated at the tick due (or late) and at the tick just taken, within a
 /// billionth of the period.

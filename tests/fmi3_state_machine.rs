@@ -177,7 +177,7 @@ fn with_state(c: Component, body: impl FnOnce(&mut *mut c_void) -> c_int) -> c_i
 }
 
 #[test]
-fn every_fmi3_function_in_every_state_of_both_interfaces_and_both_models() {
+fn every_fmi3_function_in_every_state_of_both_interfaces_and_every_model() {
     let fmi3 = Fmi3::load();
     let terminate: unsafe extern "C" fn(Component) -> c_int = unsafe { fmi3.lib.get("fmi3Terminate") };
     let mut checked = 0;

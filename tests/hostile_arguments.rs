@@ -1,5 +1,5 @@
 //! Arguments the standard forbids or that no finite arithmetic can honour, through the real
-//! shared library, for both models and both interfaces: each is refused with fmi2Error (or ends
+//! shared library, for the three models and both interfaces: each is refused with fmi2Error (or ends
 //! the simulation with fmi2Discard where the standard asks for that), with a message naming the
 //! function, and the instance stays usable.
 

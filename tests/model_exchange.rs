@@ -1,5 +1,5 @@
 //! Model Exchange through the real shared library: the analytic directional derivatives of
-//! both models against central finite differences (the controller's in Co-Simulation and
+//! the plant and the controller against central finite differences (the controller's in Co-Simulation and
 //! Initialization Mode too), event handling of the controller, and FMU state in ME.
 
 mod common;

@@ -63,7 +63,7 @@ enum Op {
     IntegratorStep(usize, TimeArg),
 }
 
-/// Mostly the low value references both models use for inputs and states, so that sequences
+/// Mostly the low value references the models use for inputs and states, so that sequences
 /// reach steps with hostile inputs, not only unknown-reference refusals.
 fn vr() -> impl Strategy<Value = u32> {
     prop_oneof![6 => 0..6u32, 6 => 0..100u32, 1 => Just(u32::MAX), 1 => 100..100_000u32]

@@ -183,7 +183,7 @@ fn serialized(c: Component) -> Vec<u8> {
 }
 
 #[test]
-fn every_function_in_every_state_of_both_interfaces_and_both_models() {
+fn every_function_in_every_state_of_both_interfaces_and_every_model() {
     let fmi = Fmi::load();
     let mut checked = 0;
     let mut env = 400;
@@ -234,7 +234,8 @@ fn every_function_in_every_state_of_both_interfaces_and_both_models() {
             }
         }
     }
-    // 44 functions less the two without a component, fmi2Instantiate and fmi2FreeInstance.
+    // 44 functions less the three that take no instance (fmi2GetTypesPlatform, fmi2GetVersion,
+    // fmi2Instantiate) and fmi2FreeInstance, which has its own test below.
     assert_eq!(checked, 3 * 2 * 40 * 5);
 }
 

@@ -1,5 +1,5 @@
 /* QuantizedAdaptiveController in plain C: the Co-Simulation algorithm of
- * src/models/controller.rs with its defaults and value references. At a communication point
+ * crates/aero-models/src/controller.rs with its defaults and value references. At a communication point
  * (whenever inputs or time changed and a value is needed) it samples: reference, backstepping
  * (9)-(23), quantizer (8) and τ of (24)-(27); fmi2DoStep advances the estimates by the clamped
  * Euler step of the held τ and the integrals (46)-(47). The projected rates (the der(...)

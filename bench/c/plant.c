@@ -1,5 +1,5 @@
 /* Helicopter2DOF in plain C: eqs. (3)-(7) of the paper with the defaults of
- * src/models/helicopter.rs and the same value references, one classical RK4 step per
+ * crates/aero-models/src/helicopter.rs and the same value references, one classical RK4 step per
  * fmi2DoStep (the C peer the issue measured integrates so). */
 #include <stdio.h>
 #include <string.h>
