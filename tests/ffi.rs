@@ -68,15 +68,15 @@ fn exported_symbols(library: &std::path::Path) -> Vec<String> {
     String::from_utf8_lossy(&out.stdout).lines().filter_map(|l| l.split_whitespace().nth(2)).map(str::to_owned).collect()
 }
 
-/// The binary that goes into the .fmu (the release build of build/package.sh) exports the
-/// 44 FMI 2.0 and 75 FMI 3.0 functions and nothing else: no test hook, no other symbol an
-/// importer could bind to.
+/// The binary of this platform in the packaged .fmu (the release build of build/package.sh)
+/// exports the 44 FMI 2.0 and 75 FMI 3.0 functions and nothing else: no test hook, no other
+/// symbol an importer could bind to.
 #[cfg(unix)]
 #[test]
 fn the_packaged_library_exports_only_the_fmi_functions() {
-    let release = library_path().parent().unwrap().parent().unwrap().join("release").join(LIBRARY_FILE);
-    assert!(release.exists(), "{} not built: run build/package.sh first", release.display());
-    let exported = exported_symbols(&release);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fmu/Helicopter2DOF.fmu");
+    let fmu = fmu_import::archive::AnyFmu::open(&path, "ffi-exports").unwrap_or_else(|e| panic!("{e}; run build/package.sh first"));
+    let exported = exported_symbols(&fmu.binary());
     let expected: Vec<&str> = FUNCTIONS.iter().chain(common::fmi3::FUNCTIONS).copied().collect();
     let others: Vec<&String> = exported.iter().filter(|s| !expected.contains(&s.as_str())).collect();
     assert!(others.is_empty(), "exported besides the FMI functions: {others:?}");
