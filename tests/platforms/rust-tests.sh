@@ -18,7 +18,11 @@ shift
 cargo="${AERO_CROSS_TOOLCHAIN:-$root/target/cross-toolchain}/bin/cargo"
 case "$platform" in
     windows) triple=x86_64-pc-windows-gnu ;;
-    aarch64) triple=aarch64-unknown-linux-gnu ;;
+    aarch64) triple=aarch64-unknown-linux-gnu
+             # qemu translates every instruction: the debug build optimised (its assertions,
+             # overflow checks and test hooks stay) runs the suite several times faster, and
+             # panics the tests cause on purpose are not symbolised under the emulator.
+             export CARGO_PROFILE_DEV_OPT_LEVEL=1 RUST_BACKTRACE=0 ;;
     *) echo "rust-tests: unknown platform $platform (windows, aarch64)" >&2; exit 2 ;;
 esac
 target=(-Zbuild-std=std,panic_abort,test --target "$triple" --target-dir "$root/target/$platform-tests" -p aero-fmu)
