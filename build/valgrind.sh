@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The FFI test suite under valgrind memcheck: zero errors and nothing definitely lost.
-# The resident-set test is skipped here (valgrind's delayed reuse of freed blocks inflates the
-# resident set by design); it runs without valgrind in `cargo test`. The random-call drivers
+# The memory-in-use test is skipped here (valgrind replaces the allocator whose statistics it
+# reads, and checks for leaks itself); it runs without valgrind in `cargo test`. The random-call drivers
 # (FMI 2.0 and 3.0) run a reduced number of sequences (AERO_FMU_RANDOM_CASES), the FMI 3.0
 # comparisons and AeroDAQ's 3-FMU loop 1 s loops (AERO_FMU_LOOP_SECONDS), to keep the time
 # reasonable.

@@ -59,14 +59,28 @@ fn det_b_hat_below_its_minimum_is_discarded() {
     }
 }
 
-fn rss_kib() -> usize {
+/// The memory the process holds for its objects, in KiB. Linux (glibc): what malloc has handed
+/// out and not had back (mallinfo2: in-use chunks plus mmapped blocks), which counts the
+/// library's allocations and nothing of the machine around the process -- under qemu-user the
+/// resident set is mostly the emulator's translation cache, which grows as it runs. Elsewhere
+/// (Windows, where tests/platforms/rust-tests.sh runs this under wine, whose /proc the path
+/// reaches): the resident set.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn memory_kib() -> usize {
+    // SAFETY: mallinfo2 only reads the allocator's statistics.
+    let m = unsafe { libc::mallinfo2() };
+    (m.uordblks + m.hblkhd) / 1024
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn memory_kib() -> usize {
     let s = std::fs::read_to_string("/proc/self/statm").unwrap();
     let pages: usize = s.split_whitespace().nth(1).unwrap().parse().unwrap();
     pages * 4
 }
 
 #[test]
-fn ten_thousand_instantiate_free_cycles_leave_the_resident_set_flat() {
+fn ten_thousand_instantiate_free_cycles_leave_the_memory_in_use_flat() {
     let fmi = Fmi::load();
     let cycle = |k: usize| {
         let id = ["Helicopter2DOF", "QuantizedAdaptiveController", "AeroDAQ"][k % 3];
@@ -84,14 +98,14 @@ fn ten_thousand_instantiate_free_cycles_leave_the_resident_set_flat() {
     for k in 0..1000 {
         cycle(k);
     }
-    let warm = rss_kib();
+    let warm = memory_kib();
     for k in 0..10_000 {
         cycle(k);
     }
-    let grown = rss_kib().saturating_sub(warm);
-    eprintln!("resident set: {warm} KiB after warm-up, grew by {grown} KiB over 10 000 cycles");
+    let grown = memory_kib().saturating_sub(warm);
+    eprintln!("memory in use: {warm} KiB after warm-up, grew by {grown} KiB over 10 000 cycles");
     // A leak of one instance (1 to 4 KiB) per cycle would add 10 MiB or more.
-    assert!(grown < 512, "resident set grew by {grown} KiB over 10 000 cycles");
+    assert!(grown < 512, "memory in use grew by {grown} KiB over 10 000 cycles");
 }
 
 #[test]

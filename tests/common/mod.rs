@@ -188,7 +188,7 @@ impl Fmi {
 /// `free`, an fmi2FreeInstance or fmi3FreeInstance of an instance with environment `env` and
 /// logging on, took its freeing path in the library: it said so and caught no panic. A free
 /// returns nothing and swallows panics, so a free that did nothing would otherwise pass; that
-/// the memory went back is for valgrind's leak check (build/valgrind.sh) and the resident-set
+/// the memory went back is for valgrind's leak check (build/valgrind.sh) and the memory-in-use
 /// test of tests/robustness.rs to see.
 pub fn assert_freed(lib: Library, env: usize, what: &str, free: impl FnOnce()) {
     assert_no_panic(lib, what, free);
