@@ -10,10 +10,11 @@
 //! - an FMU state, serialized and restored after every input was changed and time moved on,
 //!   continues with the same bits (Co-Simulation steps, and Model Exchange by forward Euler with
 //!   its events handled);
-//! - random call sequences, half of them following a lifecycle, held against a shadow of the
-//!   standard's state machine (the tables of tests/common): a call forbidden in the shadow's
-//!   state fails with a message, an allowed one is not refused for its state, every call works
-//!   somewhere and every state is reached.
+//! - the standard's state machine (the tables of tests/common): every call in every state of
+//!   each interface, on an instance brought there, and random call sequences, half of them
+//!   following a lifecycle, held against a shadow of it: a call forbidden in the state fails
+//!   with a message, an allowed one is not refused for its state, every call works somewhere
+//!   and every state is reached.
 //!
 //! The model-specific suites (every call in every state with hostile arguments, random
 //! sequences whose shadow also predicts times, clocks and values, the paper's loop) stay with
@@ -840,32 +841,69 @@ fn random_sequence<C: Copy, S: Copy + std::fmt::Debug>(name: &str, seed: u64, st
         }
         let scripted = rng.below(2) == 0;
         let (call, f) = calls[if scripted { script[at] } else { rng.below(calls.len()) }];
-        // The function the table knows the call by (the first, where it makes two).
-        let function = call.split(" + ").next().unwrap();
         trail.push(call);
-        seen.states.insert(format!("{} {} {state:?}", machine.me, function.get(..4).unwrap()));
+        seen.states.insert(format!("{} {} {state:?}", machine.me, call.get(..4).unwrap()));
         LOG.lock().unwrap().retain(|e| e.0 != env);
         let status = f(c);
         if scripted {
             at = if matches!(status, 0 | 1) { (at + 1) % script.len() } else { 0 };
         }
-        let said: Vec<String> = common::messages(env).into_iter().map(|m| m.2).filter(|m| m.starts_with(function)).collect();
-        let refused_for_state = said.iter().any(|m| m.contains("not allowed in state"));
-        let expect = (machine.expect)(machine.me, function, state);
-        let recent = || format!("{:?}", &trail[trail.len().saturating_sub(8)..]);
-        match expect {
-            Expect::Works => {
-                findings.check(!refused_for_state, || format!("{name} (seed {seed}): {call} in {state:?} refused for its state: {said:?}, after {}", recent()));
-                findings.check(matches!(status, 0..=2) || (status == 3 && logged(env)), || format!("{name} (seed {seed}): {call} returned {status} without a message, after {}", recent()));
-            }
-            Expect::WrongState | Expect::WrongInterface => {
-                findings.check(status == 3 && !said.is_empty(), || format!("{name} (seed {seed}): {call} in {state:?} must fail with a message ({expect:?}): {status}, {said:?}, after {}", recent()));
-            }
-        }
-        state = (machine.next)(machine.me, function, status, expect == Expect::Works, state);
+        let recent = format!("(seed {seed}), after {:?}", &trail[trail.len().saturating_sub(8)..]);
+        state = judge(name, machine, call, state, status, env, &recent, findings);
         *seen.worked.entry(call).or_default() += matches!(status, 0 | 1) as usize;
     }
     free(c);
+}
+
+/// Hold what `call` returned (`status`; its messages went to environment `env`) in `state` against
+/// the table: a call the standard forbids there must fail with fmiError and a message naming it;
+/// an allowed one must not be refused for its state, and may otherwise work (OK, Warning,
+/// Discard) or fail with fmiError and a message. Returns the state the call leads to.
+#[allow(clippy::too_many_arguments)]
+fn judge<S: Copy + std::fmt::Debug>(name: &str, machine: &Machine<S>, call: &str, state: S, status: c_int, env: usize, context: &str, findings: &mut Findings) -> S {
+    // The function the table knows the call by (the first, where it makes two).
+    let function = call.split(" + ").next().unwrap();
+    let said: Vec<String> = common::messages(env).into_iter().map(|m| m.2).filter(|m| m.starts_with(function)).collect();
+    let refused_for_state = said.iter().any(|m| m.contains("not allowed in state"));
+    let expect = (machine.expect)(machine.me, function, state);
+    match expect {
+        Expect::Works => {
+            findings.check(!refused_for_state, || format!("{name}: {call} in {state:?} refused for its state: {said:?} {context}"));
+            findings.check(matches!(status, 0..=2) || (status == 3 && logged(env)), || format!("{name}: {call} returned {status} without a message {context}"));
+        }
+        Expect::WrongState | Expect::WrongInterface => {
+            findings.check(status == 3 && !said.is_empty(), || format!("{name}: {call} in {state:?} must fail with a message ({expect:?}): {status}, {said:?} {context}"));
+        }
+    }
+    (machine.next)(machine.me, function, status, expect == Expect::Works, state)
+}
+
+/// Every call in every state: for each state of `paths` (with the calls that lead there from
+/// Instantiated, each of which must work), each call on a new instance brought there, judged as
+/// in the random sequences. The paths must lead to every state of the machine.
+#[allow(clippy::too_many_arguments)]
+fn every_call_in_every_state<C: Copy, S: Copy + std::fmt::Debug + PartialEq>(name: &str, calls: &[(&'static str, &dyn Fn(C) -> c_int)], machine: &Machine<S>, paths: &[(S, &[&str])], instantiate: &dyn Fn(usize) -> C, free: &dyn Fn(C), findings: &mut Findings) {
+    let find = |n: &str| calls.iter().find(|c| c.0 == n).unwrap_or_else(|| panic!("{n} is not a call")).1;
+    for s in machine.states {
+        assert!(paths.iter().any(|p| p.0 == *s), "{name}: no path to {s:?}");
+    }
+    for &(target, path) in paths {
+        for &(call, f) in calls {
+            let env = next_env();
+            let c = instantiate(env);
+            let mut state = machine.states[0];
+            for step in path {
+                let status = find(step)(c);
+                assert!(matches!(status, 0 | 1), "{name}: {step} on the way to {target:?} returned {status}: {:?}", common::messages(env));
+                state = (machine.next)(machine.me, step, status, true, state);
+            }
+            assert_eq!(state, target, "{name}: {path:?} does not lead to {target:?}");
+            LOG.lock().unwrap().retain(|e| e.0 != env);
+            let status = f(c);
+            judge(name, machine, call, state, status, env, &format!("(after {path:?})"), findings);
+            free(c);
+        }
+    }
 }
 
 /// What the sequences reached, over all FMUs: how often each call worked, and each state the
@@ -1063,4 +1101,45 @@ fn fmi2_random_call_sequences_follow_the_state_machine() {
     });
     findings.assert_none();
     seen.assert_complete("fmi2", &FMI2_MACHINES);
+}
+
+#[test]
+fn fmi3_every_call_in_every_state_follows_the_state_machine() {
+    use common::fmi3_states::*;
+    let mut findings = Findings::default();
+    each_fmi3(|m, me| {
+        let calls = fmi3_calls(m);
+        let calls: Vec<(&'static str, &dyn Fn(fmi3::Instance) -> c_int)> = calls.iter().map(|(n, f)| (*n, f.as_ref())).collect();
+        const INIT: &str = "fmi3EnterInitializationMode";
+        const EXIT: &str = "fmi3ExitInitializationMode";
+        let paths: &[(S3, &[&str])] = if me {
+            &[(Instantiated, &[]), (InitializationMode, &[INIT]), (EventMode, &[INIT, EXIT]),
+              (ContinuousTimeMode, &[INIT, EXIT, "fmi3UpdateDiscreteStates", "fmi3EnterContinuousTimeMode"]), (Terminated, &[INIT, EXIT, "fmi3Terminate"])]
+        } else {
+            &[(Instantiated, &[]), (InitializationMode, &[INIT]), (StepMode, &[INIT, EXIT]), (Terminated, &[INIT, EXIT, "fmi3Terminate"])]
+        };
+        every_call_in_every_state(&format!("{} (ME {me})", m.name), &calls, &FMI3_MACHINES[!me as usize], paths, &|env| m.instantiate(me, env), &|c| unsafe { (m.f.free_instance)(c) }, &mut findings);
+    });
+    findings.assert_none();
+}
+
+#[test]
+fn fmi2_every_call_in_every_state_follows_the_state_machine() {
+    use common::states::*;
+    let mut findings = Findings::default();
+    each_fmi2(|m, me| {
+        let calls = fmi2_calls(m);
+        let calls: Vec<(&'static str, &dyn Fn(fmi2::Component) -> c_int)> = calls.iter().map(|(n, f)| (*n, f.as_ref())).collect();
+        const SETUP: &str = "fmi2SetupExperiment";
+        const INIT: &str = "fmi2EnterInitializationMode";
+        const EXIT: &str = "fmi2ExitInitializationMode";
+        let paths: &[(S2, &[&str])] = if me {
+            &[(Instantiated, &[]), (InitializationMode, &[SETUP, INIT]), (EventMode, &[SETUP, INIT, EXIT]),
+              (ContinuousTimeMode, &[SETUP, INIT, EXIT, "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode"]), (Terminated, &[SETUP, INIT, EXIT, "fmi2Terminate"])]
+        } else {
+            &[(Instantiated, &[]), (InitializationMode, &[SETUP, INIT]), (StepComplete, &[SETUP, INIT, EXIT]), (Terminated, &[SETUP, INIT, EXIT, "fmi2Terminate"])]
+        };
+        every_call_in_every_state(&format!("{} (ME {me})", m.name), &calls, &FMI2_MACHINES[!me as usize], paths, &|env| m.instantiate(me, env), &|c| unsafe { (m.f.free_instance)(c) }, &mut findings);
+    });
+    findings.assert_none();
 }
