@@ -22,12 +22,12 @@ if workaround:
 d = extract(fmu)
 md = read_model_description(fmu)
 try:
-    FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier)
-    loaded, error = True, ""
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier)
+    loaded, error, path = True, "", slave.dll._name
 except Exception as e:
-    loaded, error = False, str(e)
+    loaded, error, path = False, str(e), ""
 print(json.dumps({"platform": fmpy.platform, "tuple": fmpy.platform_tuple,
-                  "supported": sorted(fmpy.supported_platforms(fmu)), "loaded": loaded, "error": error}))
+                  "supported": sorted(fmpy.supported_platforms(fmu)), "loaded": loaded, "error": error, "path": path}))
 """
 
 
@@ -46,6 +46,7 @@ def test_fmpy_on_arm_takes_the_x86_library_of_an_fmi2_fmu(plant_fmu):
     assert r["supported"] == ["linux64", "win64"]
     # Here the x86-64 library loads: on ARM the same path fails to load (another ELF machine).
     assert r["loaded"], r["error"]
+    assert os.path.join("binaries", "linux64", "Helicopter2DOF.so") in r["path"], r["path"]
 
 
 def test_the_workaround_takes_the_aarch64_library(plant_fmu):
