@@ -18,6 +18,9 @@ cargo test --workspace
 # The core's public API is documented: missing docs are an error (#![deny(missing_docs)]), and
 # so is any rustdoc warning.
 RUSTDOCFLAGS="-D warnings" cargo doc -p fmu-core --no-deps --quiet
+# The two crates another project depends on package as crates.io would take them: the core
+# (with its export_fmus! macro) and the packager, each built from its packaged sources alone.
+cargo package -p fmu-core -p fmu-packager --offline --allow-dirty --quiet
 "$root/build/valgrind.sh"
 for platform in windows aarch64; do
     "$root/tests/platforms/run.sh" "$platform"
