@@ -714,6 +714,26 @@ fn fmu_state_keeps_the_clock_activation() {
     }
 }
 
+/// A list of value references that names a clock and a variable that is no clock is refused
+/// as a whole (fmi3Error for the unknown clock), also where the clock alone would give
+/// fmi3Discard because it does not tick (sample_period = 0): the error is not hidden behind the
+/// first element's weaker status. This is what the random call sequences met once under qemu.
+#[test]
+fn a_clock_list_with_a_variable_that_is_no_clock_is_an_error() {
+    let fmi3 = Fmi3::load();
+    let clock = controller::SAMPLE_CLOCK;
+    let not_a_clock = controller::L[0];
+    let c = fmi3.instantiate_me("QuantizedAdaptiveController", 640);
+    fmi3.initialize_with(c, 0.0, &[(controller::SAMPLE_PERIOD, 0.0)]);
+    let (mut interval, mut qualifier) = ([f64::NAN; 2], [0; 2]);
+    unsafe {
+        assert_eq!((fmi3.get_interval_decimal)(c, &clock, 1, interval.as_mut_ptr(), qualifier.as_mut_ptr()), DISCARD, "{:?}", messages(640));
+        assert_eq!((fmi3.get_interval_decimal)(c, [clock, not_a_clock].as_ptr(), 2, interval.as_mut_ptr(), qualifier.as_mut_ptr()), ERROR, "{:?}", messages(640));
+        (fmi3.free_instance)(c);
+    }
+    assert!(messages(640).iter().any(|m| m.2.contains(&format!("unknown value reference {not_a_clock}"))), "{:?}", messages(640));
+}
+
 /// Sixteen FMI 3.0 instances on eight threads (a plant and a controller each, l = 0 … 1.75)
 /// give the bits of the same loops run one after the other, and eight FMI 2.0 loops on further
 /// threads at the same time give them too: the versions share nothing but the code.

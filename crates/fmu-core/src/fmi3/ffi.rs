@@ -358,7 +358,7 @@ pub unsafe fn fmi3SetBinary<M: Model>(c: Component, vr: *const ValueReference, n
 // ---------------------------------------------------------------------------------------------
 // Clocks
 
-/// Each clock reference of `vr` in turn, `f(inst, i, vr[i])`.
+/// Each clock reference of `vr` in turn, `f(inst, i, vr[i])`, once all are known to be clocks.
 unsafe fn each_clock<M: Model>(c: Component, function: &'static str, vr: *const ValueReference, n: usize, mut f: impl FnMut(&mut Instance<M>, usize, ValueReference) -> Result<(), c_int>) -> c_int {
     unsafe {
         run::<M>(c, function, |inst| {
@@ -367,6 +367,13 @@ unsafe fn each_clock<M: Model>(c: Component, function: &'static str, vr: *const 
                 return code(s);
             }
             let Some(vrs) = slice(vr, n) else { return null_argument(inst, function, "valueReferences") };
+            // Every reference a clock before any is read or set: a list naming something else
+            // is an error as a whole, not hidden behind a clock's Discard nor half applied.
+            for &vr in vrs {
+                if let Err(s) = inst.clock(function, vr) {
+                    return code(s);
+                }
+            }
             for (i, &vr) in vrs.iter().enumerate() {
                 if let Err(s) = f(inst, i, vr) {
                     return s;
