@@ -68,8 +68,9 @@ pub fn expect(me: bool, events: bool, f: &str, s: S) -> Expect {
         // eventModeUsed refused by the instance: see the test).
         "fmi3EnterEventMode" => matches!(s, ContinuousTimeMode | StepMode),
         "fmi3UpdateDiscreteStates" | "fmi3EnterContinuousTimeMode" | "fmi3GetClock" | "fmi3SetClock" => s == EventMode,
-        "fmi3CompletedIntegratorStep" | "fmi3SetContinuousStates" => s == ContinuousTimeMode,
-        "fmi3SetTime" => matches!(s, EventMode | ContinuousTimeMode),
+        // §3.2: Continuous-Time Mode only; Event Mode's list has no fmi3SetTime (FMI 2.0's
+        // table allows fmi2SetTime in Event Mode, FMI 3.0's text does not).
+        "fmi3CompletedIntegratorStep" | "fmi3SetContinuousStates" | "fmi3SetTime" => s == ContinuousTimeMode,
         "fmi3GetContinuousStateDerivatives" | "fmi3GetEventIndicators" | "fmi3GetContinuousStates"
         | "fmi3GetNominalsOfContinuousStates" => matches!(s, InitializationMode | EventMode | ContinuousTimeMode | Terminated),
         // Listed under Instantiated and Event Mode; the numbers never change here (no

@@ -49,7 +49,10 @@ pub mod allowed {
     pub const ENTER_EVENT: u32 = m(&[ContinuousTimeMode, StepComplete]);
     pub const EVENT: u32 = m(&[EventMode]);
     pub const CONTINUOUS: u32 = m(&[ContinuousTimeMode]);
-    pub const SET_TIME: u32 = m(&[EventMode, ContinuousTimeMode]);
+    /// Continuous-Time Mode alone (FMI 3.0 §3.2): unlike fmi2SetTime, fmi3SetTime is not among
+    /// Event Mode's allowed calls, where the time is the event's and advances only in its
+    /// super-dense part.
+    pub const SET_TIME: u32 = m(&[ContinuousTimeMode]);
     /// fmi3GetContinuousStateDerivatives, fmi3GetEventIndicators, fmi3GetContinuousStates,
     /// fmi3GetNominalsOfContinuousStates.
     pub const STATES: u32 = m(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated]);
