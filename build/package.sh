@@ -20,16 +20,15 @@ cargo build --release --quiet --examples "${examples[@]/#/-p}"
 # std is built from its sources for each target (-Zbuild-std): no prebuilt std of this
 # compiler's version exists here for either. panic_abort is only there to satisfy std's build;
 # the profile's panic = "unwind" stays, so that every export can catch panics.
-for triple in x86_64-pc-windows-gnu aarch64-unknown-linux-gnu; do
-    dir="$( [[ $triple == x86_64-* ]] && echo win64 || echo aarch64 )"
+# Each into the target dir where the packager looks for that platform's library by default
+# (`fmu_packager::command::run`: target/win64, target/aarch64), so that no path is given twice.
+for build in x86_64-pc-windows-gnu:win64 aarch64-unknown-linux-gnu:aarch64; do
     "$root/target/cross-toolchain/bin/cargo" build --release --quiet -Zbuild-std=std,panic_abort \
-        --target "$triple" --target-dir "$root/target/$dir" -p aero-fmu "${examples[@]/#/-p}"
+        --target "${build%%:*}" --target-dir "$root/target/${build#*:}" -p aero-fmu "${examples[@]/#/-p}"
 done
-win="$root/target/win64/x86_64-pc-windows-gnu/release"
-arm="$root/target/aarch64/aarch64-unknown-linux-gnu/release"
-"$root/target/release/aero-fmu-package" --win-lib "$win/aero_fmu.dll" --aarch64-lib "$arm/libaero_fmu.so" "$@"
+"$root/target/release/aero-fmu-package" "$@"
 # docs/variables/<model>.md, from the same variable tables (committed: a test fails when stale).
 "$root/target/release/aero-fmu-variables"
 for e in "${examples[@]}"; do
-    "$root/target/release/examples/package-$e" --win-lib "$win/${e//-/_}.dll" --aarch64-lib "$arm/lib${e//-/_}.so" --out "$root/target/fmu/examples"
+    "$root/target/release/examples/package-$e" --out "$root/target/fmu/examples"
 done
