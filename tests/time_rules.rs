@@ -343,3 +343,37 @@ fn the_storm_guard_fires_only_where_time_cannot_resolve_the_period() {
     }
     assert!(messages(env).iter().any(|m| m.0 == DISCARD && m.2.contains("is below the resolution of time at t = 100000000000000000")), "{:?}", messages(env));
 }
+
+/// A period so small that the index of the sample taken is no longer an exact whole number
+/// (beyond 2^53 at t = 1 ms for 1e-300 s; infinite for the smallest subnormal) ends the run at
+/// that event with the storm guard's message, and the FMU state saved there, by either model,
+/// restores: the schedule never holds an index its own state check refuses.
+#[test]
+fn a_period_below_the_resolution_of_time_leaves_a_state_that_restores() {
+    let fmi3 = Fmi3::load();
+    let env = 3240;
+    for (id, period) in [("QuantizedAdaptiveController", controller::SAMPLE_PERIOD), ("AeroDAQ", daq::SAMPLE_PERIOD)] {
+        for p in [1e-300, 5e-324] {
+            let what = format!("{id}, sample_period = {p:e}");
+            let c = fmi3.instantiate_me(id, env);
+            fmi3.initialize_with(c, 0.0, &[(period, p)]);
+            unsafe {
+                assert_eq!(fmi3.update(c).0, OK, "{what}: {:?}", messages(env));
+                assert_eq!((fmi3.enter_continuous_time_mode)(c), OK);
+                assert_eq!((fmi3.set_time)(c, 0.001), OK);
+                assert_eq!((fmi3.enter_event_mode)(c), OK);
+                assert_eq!(fmi3.update(c).0, DISCARD, "{what}: {:?}", messages(env));
+                let mut state: *mut c_void = std::ptr::null_mut();
+                assert_eq!((fmi3.get_fmu_state)(c, &mut state), OK);
+                assert_eq!((fmi3.set_fmu_state)(c, state), OK, "{what}: {:?}", messages(env));
+                let bytes = fmi3.serialized(c);
+                let mut restored: *mut c_void = std::ptr::null_mut();
+                assert_eq!((fmi3.deserialize_fmu_state)(c, bytes.as_ptr(), bytes.len(), &mut restored), OK, "{what}: {:?}", messages(env));
+                assert_eq!((fmi3.free_fmu_state)(c, &mut state), OK);
+                assert_eq!((fmi3.free_fmu_state)(c, &mut restored), OK);
+                (fmi3.free_instance)(c);
+            }
+        }
+    }
+    assert!(messages(env).iter().any(|m| m.0 == DISCARD && m.2.contains("is below the resolution of time at t = 0.001")), "{:?}", messages(env));
+}

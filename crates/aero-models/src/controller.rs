@@ -709,7 +709,7 @@ impl Model for Controller {
             Mode::Sampled => {
                 let period = self.r(SAMPLE_PERIOD);
                 if self.schedule.due(t, period) {
-                    self.schedule.taken(t, period);
+                    self.schedule.taken(t, period)?;
                     self.sample(t, true);
                 }
                 self.schedule.update(t, period)

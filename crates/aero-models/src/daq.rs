@@ -448,7 +448,9 @@ impl Model for Daq {
         }
         let period = self.r(SAMPLE_PERIOD);
         if self.schedule.due(t, period) {
-            let before = (self.pending, MEAS.map(|vr| self.r(vr)));
+            let before = (self.pending, MEAS.map(|vr| self.r(vr)), self.schedule);
+            // First, so that a period time cannot resolve fails before anything changed.
+            self.schedule.taken(t, period)?;
             self.evaluate(t);
             if let Err(e) = self.pending_finite() {
                 // Leave everything as it was: the failure ends the simulation.
@@ -456,10 +458,10 @@ impl Model for Daq {
                 for (vr, y) in MEAS.into_iter().zip(before.1) {
                     self.set(vr, y);
                 }
+                self.schedule = before.2;
                 return Err(e);
             }
             self.commit(t);
-            self.schedule.taken(t, period);
         }
         self.schedule.update(t, period)
     }

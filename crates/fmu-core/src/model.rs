@@ -373,9 +373,18 @@ impl SampleSchedule {
         self.due(t, period) || (t - self.last(period)).abs() <= 1e-9 * period
     }
 
-    /// A sample was taken at t: the index of the sample time at or just before t.
-    pub fn taken(&mut self, t: f64, period: f64) {
-        self.index = ((t - self.t0) / period + 1e-6).floor();
+    /// A sample was taken at t: the index of the sample time at or just before t. Where that
+    /// index would be 2^53 or more (or infinite), consecutive indices are no longer distinct
+    /// numbers and the period is below the resolution of time: the index stays as it was, so
+    /// that the schedule, and an FMU state saved from it, only ever holds exact whole numbers,
+    /// and the failure is `update`'s.
+    pub fn taken(&mut self, t: f64, period: f64) -> Result<(), StepFailure> {
+        let index = ((t - self.t0) / period + 1e-6).floor();
+        if !(index < 9_007_199_254_740_992.0) {
+            return Err(below_resolution(t, period));
+        }
+        self.index = index;
+        Ok(())
     }
 
     /// What the event update at t reports: the next sample time as a time event; a failure
@@ -384,11 +393,14 @@ impl SampleSchedule {
     pub fn update(&self, t: f64, period: f64) -> Result<EventUpdate, StepFailure> {
         let following = self.next(period);
         if !(following > t) {
-            return Err(StepFailure(format!(
-                "sample_period = {period} is below the resolution of time at t = {t}: the next sample time would not advance")));
+            return Err(below_resolution(t, period));
         }
         Ok(EventUpdate { states_changed: false, next_event_time: Some(following), terminate: false })
     }
+}
+
+fn below_resolution(t: f64, period: f64) -> StepFailure {
+    StepFailure(format!("sample_period = {period} is below the resolution of time at t = {t}: the next sample time would not advance"))
 }
 
 #[cfg(test)]
